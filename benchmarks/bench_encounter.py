@@ -2,7 +2,8 @@
 
     .venv/bin/python benchmarks/bench_encounter.py [--repeats 9] [--scenario paper-1-head-on]
 
-Closed loop: ``study.engine.run_encounter`` on the scenario (SAA on, JSBSim), timed from the call to its return:
+Closed loop: ``study.encounter.engine.run_encounter`` on the scenario (SAA on, JSBSim), timed from the call to its
+return:
 supervisor, sensor and path-follower set-up, reset + trim of both aircraft, the 10 Hz loop, log and metrics.
 Bare: the same two ``JSBSimAircraft`` objects the engine uses (``engine.make_vehicle``: the same cached models,
 reset and trimmed the same way, the rate autopilot engaged with zero rate commands and its airspeed hold), then
@@ -34,12 +35,12 @@ from unittest import mock
 import numpy as np
 
 from saa_core.supervisor import Supervisor
-from study import engine
-from study.aircraft import JSBSimAircraft
-from study.autopilot import RateLineHold
-from study.scenario import load_scenario
-from study.sensor import CameraSensor
-from study.state import AircraftState
+from study.encounter import engine
+from study.encounter.scenario import load_scenario
+from study.world.aircraft import JSBSimAircraft
+from study.world.autopilot import RateLineHold
+from study.world.sensor import CameraSensor
+from study.world.state import AircraftState
 
 GOAL_RATIO = 1.3
 FLUSH_BYTES = 4 << 20  # the L2 size of the machine this was written on

@@ -23,7 +23,7 @@ from reports.timeseries import rates_figure, separation_figure
 from reports.trajectories import plan_view_figure, profile_figure, trajectory_3d_figure
 
 if TYPE_CHECKING:  # drawing needs only the result's arrays; no import of the engine at run time
-    from study.engine import EncounterResult
+    from study.encounter.engine import EncounterResult
 
 ENCOUNTER_PAGES = (
     "summary",

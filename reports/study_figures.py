@@ -15,7 +15,7 @@ from matplotlib.lines import Line2D
 
 from reports import style
 from reports.study_data import OUTCOME_CLASSES, arms_of, outcome_class, swept_parameters
-from study import metrics as m
+from study.encounter import metrics as m
 
 OUTCOME_STYLE = {  # class -> (marker, colour)
     "NMAC": ("X", style.NMAC_COLOUR),

@@ -14,7 +14,7 @@ from matplotlib.patches import Patch
 
 from reports import style
 from reports.logdata import horizontal_vertical_separation_m, mode_runs, separation_m
-from study import metrics as m
+from study.encounter import metrics as m
 
 
 def _finite(x) -> bool:

@@ -8,7 +8,8 @@ class SAAStudyError(Exception):
 
 
 class PropertyCatalogError(SAAStudyError):
-    """A JSBSim property named in ``study.properties`` does not exist in the loaded model (typo or wrong model)."""
+    """A JSBSim property named in ``study.world.properties`` does not exist in the loaded model (typo or wrong
+    model)."""
 
 
 class AircraftDiverged(SAAStudyError):

@@ -14,10 +14,10 @@ import math
 import numpy as np
 import pytest
 
-from study.aircraft import JSBSimAircraft
-from study.autopilot import Line, TurnMode
-from study.geodesy import GeodeticOrigin
-from study.vehicle import AircraftInit
+from study.world.aircraft import JSBSimAircraft
+from study.world.autopilot import Line, TurnMode
+from study.world.geodesy import GeodeticOrigin
+from study.world.vehicle import AircraftInit
 
 V_M_S = 20.0  # the paper's host speed
 ALT_M = 500.0

@@ -5,9 +5,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from study.engine import Outcome, run_encounter
-from study.scenario import load_scenario
-from study.vehicle import AircraftInit
+from study.encounter.engine import Outcome, run_encounter
+from study.encounter.scenario import load_scenario
+from study.world.vehicle import AircraftInit
 
 
 @pytest.fixture(scope="module")

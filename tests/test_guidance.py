@@ -3,9 +3,9 @@ import math
 import numpy as np
 import pytest
 
-from study.guidance import PathFollower, StraightPath, WaypointPath
-from study.kinematic import KinematicAircraft
-from study.vehicle import AircraftInit
+from study.world.guidance import PathFollower, StraightPath, WaypointPath
+from study.world.kinematic import KinematicAircraft
+from study.world.vehicle import AircraftInit
 
 NORTH = StraightPath((0.0, 0.0, -100.0), course_rad=0.0)
 

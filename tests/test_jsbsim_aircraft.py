@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from study import properties as P
-from study.aircraft import DivergenceLimits, JSBSimAircraft
 from study.errors import AircraftDiverged, PropertyCatalogError, SAAStudyError
-from study.geodesy import GeodeticOrigin, LocalFrame
-from study.vehicle import AircraftInit
+from study.world import properties as P
+from study.world.aircraft import DivergenceLimits, JSBSimAircraft
+from study.world.geodesy import GeodeticOrigin, LocalFrame
+from study.world.vehicle import AircraftInit
 
 V_HOST_M_S = 20.0  # the paper's host speed
 ALT_M = 500.0

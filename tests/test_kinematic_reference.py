@@ -1,6 +1,6 @@
 """Kinematic aircraft against closed-form motion, and the two reference encounters with the SAA off and on.
 
-The encounters are flown by ``study.engine`` with the kinematic flight model and an ideal camera, the paper's
+The encounters are flown by ``study.encounter.engine`` with the kinematic flight model and an ideal camera, the paper's
 validation set-up.
 """
 
@@ -11,11 +11,12 @@ import pytest
 
 from saa_core.conventions import bearing_from_body
 from saa_core.params import SAAParams
-from study import metrics
-from study.engine import run_encounter
-from study.kinematic import KinematicAircraft, crossing_reference, head_on_reference, reference_scenario
-from study.metrics import NMAC_HORIZONTAL_M
-from study.vehicle import AircraftInit
+from study.encounter import metrics
+from study.encounter.engine import run_encounter
+from study.encounter.metrics import NMAC_HORIZONTAL_M
+from study.encounter.reference import crossing_reference, head_on_reference, reference_scenario
+from study.world.kinematic import KinematicAircraft
+from study.world.vehicle import AircraftInit
 
 P = SAAParams()
 

@@ -14,8 +14,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from study import metrics
 from study.cli import main
+from study.encounter import metrics
 from study.mc.refly import metric_differences, refly, refly_worst
 from study.mc.runner import run_study
 from study.mc.sampling import sample_encounter

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
+from study.encounter.metrics import WELL_CLEAR_HORIZONTAL_M
 from study.mc.sampling import aircraft_init, is_non_threatening, sample_encounter, sample_encounters
 from study.mc.studyfile import StudyError, parse_study
-from study.metrics import WELL_CLEAR_HORIZONTAL_M
 
 BASE = """
 [study]

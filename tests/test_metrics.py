@@ -2,7 +2,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from study import metrics
+from study.encounter import metrics
 
 
 def _straight(t, p0, v):

@@ -23,9 +23,9 @@ from reports.timeseries import separation_figure
 from reports.trajectories import plan_view_figure
 from saa_core.conventions import bearing_from_body, rotation_body_from_ned
 from saa_core.params import SAAParams
-from study.engine import EncounterLog, EncounterResult, Outcome, compute_metrics, run_encounter
-from study.scenario import scenario_from_mapping
-from study.vehicle import AircraftInit
+from study.encounter.engine import EncounterLog, EncounterResult, Outcome, compute_metrics, run_encounter
+from study.encounter.scenario import scenario_from_mapping
+from study.world.vehicle import AircraftInit
 
 DT_S = 0.1
 DURATION_S = 55.0

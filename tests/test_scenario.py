@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from study.scenario import SCENARIO_DIR, ScenarioError, load_scenario
+from study.encounter.scenario import SCENARIO_DIR, ScenarioError, load_scenario
 
 GOOD = """
 [scenario]

@@ -13,9 +13,9 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from saa_core.conventions import bearing_from_body, line_of_sight_body, rotation_body_from_ned
-from study.lens import UNDISTORT_CRITERIA, Lens, fold_radius
-from study.sensor import CameraSensor, PixelDetection, SensorParams, undistort_to_bearing
-from study.state import AircraftState
+from study.world.lens import UNDISTORT_CRITERIA, Lens, fold_radius
+from study.world.sensor import CameraSensor, PixelDetection, SensorParams, undistort_to_bearing
+from study.world.state import AircraftState
 
 W, H = 1920, 1080
 FX = (W / 2) / math.tan(math.radians(55.0))  # independent of saa_core.camera

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from saa_core.conventions import bearing_from_body, rotation_body_from_ned
-from study.engine import compute_metrics, run_encounter
+from study.encounter.engine import compute_metrics, run_encounter
+from study.encounter.scenario import scenario_from_mapping
 from study.mc.arms import parse_arms
 from study.mc.studyfile import StudyError, parse_study
-from study.scenario import scenario_from_mapping
 
 BASE = {
     "scenario": {"name": "stress", "dynamics": "kinematic", "duration_s": 10.0, "seed": 3},
@@ -321,8 +321,8 @@ def test_latency_compensation_keeps_late_detections_in_the_track():
     the track is lost (fresh envelopes, NMAC); compensated, the encounter flies as with no latency."""
     import dataclasses as dc
 
-    from study.engine import run_encounter as fly
-    from study.scenario import load_scenario as load
+    from study.encounter.engine import run_encounter as fly
+    from study.encounter.scenario import load_scenario as load
 
     sc = dc.replace(load("paper-1-head-on"), duration_s=45.0)
     late = dc.replace(sc, sensor=dc.replace(sc.sensor, latency_s=0.2))

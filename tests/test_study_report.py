@@ -16,7 +16,7 @@ import pytest
 from reports.study_data import arms_of, swept_parameters
 from reports.study_figures import arm_rates_figure, sensitivity_figure, separation_cdf_figure
 from reports.study_report import write_study_report
-from study import metrics as m
+from study.encounter import metrics as m
 from study.mc.runner import fly_one
 from study.mc.stats import summarize
 from study.mc.store import ResultStore, load_results

@@ -57,8 +57,8 @@ def _ranged(table: dict) -> dict[str, tuple[Callable[[Any], bool], str]]:
 
 def _stress_parameters() -> dict[str, tuple[Callable[[Any], bool], str]]:
     """Stress options (docs/stress-options.md): the scenario loader's names, allowed values and ranges."""
-    from study.intruder import BEHAVIOURS, PURSUIT_LAWS
-    from study.scenario import ATMOSPHERE_FIELDS, LOGICS, MANEUVER_FIELDS, TURBULENCE
+    from study.encounter.intruder import BEHAVIOURS, PURSUIT_LAWS
+    from study.encounter.scenario import ATMOSPHERE_FIELDS, LOGICS, MANEUVER_FIELDS, TURBULENCE
 
     out = {
         "saa.logic": _one_of(*LOGICS),
@@ -94,7 +94,7 @@ def _field_parameters(group: str, cls, number_check=None) -> dict[str, tuple[Cal
 def _sensor_parameters() -> dict[str, tuple[Callable[[Any], bool], str]]:
     """Every ``SensorParams`` field (and ``preset``, ``hfov_deg``, ``vfov_deg``) as ``sensor.*``; the type here,
     the range by ``SensorParams`` itself (``_check_combination``)."""
-    from study.sensor_params import PRESETS, SensorParams
+    from study.world.sensor_params import PRESETS, SensorParams
 
     out = _field_parameters("sensor", SensorParams, lambda name: _real if name in _SIGNED_SENSOR else _non_negative)
     out["sensor.hfov_deg"] = (_positive, "a number > 0")
@@ -184,14 +184,14 @@ def _check_overrides(where: str, overrides: dict[str, Any]) -> dict[str, Any]:
     return {ALIASES.get(name, name): check_override(f"{where} {name}", name, v) for name, v in overrides.items()}
 
 
-# [saa] keys that choose the onboard pipeline rather than tune it (not SAAParams fields; see study.scenario).
+# [saa] keys that choose the onboard pipeline rather than tune it (not SAAParams fields; see study.encounter.scenario).
 PIPELINE_KEYS = ("logic", "roll_compensation", "range_oracle")
 
 
 def _check_saa_combination(where: str, overrides: dict[str, Any]) -> None:
     """Cross-field rules (e.g. r_th_rad >= r0_rad) are SAAParams' and SensorParams' own; build both to apply them."""
     from saa_core.params import SAAParams
-    from study.sensor_params import SensorParams
+    from study.world.sensor_params import SensorParams
 
     groups = split_overrides(overrides)
     saa = {k: v for k, v in groups["saa"].items() if k not in PIPELINE_KEYS}

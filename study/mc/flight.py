@@ -2,7 +2,8 @@
 
 ``record`` is an encounter from ``study.mc.sampling`` (plain dict), ``arm`` one of ``study.mc.arms`` and ``seed``
 the encounter's flight seed (the same for every arm: paired comparison). The encounter is turned into a
-``study.scenario.Scenario`` and flown by the one closed-loop engine, ``study.engine.run_encounter``, with the
+``study.encounter.scenario.Scenario`` and flown by the one closed-loop engine,
+``study.encounter.engine.run_encounter``, with the
 flight model of ``record["flight"]["dynamics"]`` ("jsbsim" 6-DOF, or "kinematic", the paper's reference model).
 It returns the engine's metrics. A diverged aircraft raises ``AircraftDiverged`` so that the runner stores the run
 as failed with its reason.
@@ -19,14 +20,14 @@ from typing import Any
 
 from study.mc.arms import PIPELINE_KEYS, split_overrides
 from study.mc.sampling import aircraft_init
-from study.vehicle import wing_span_m
+from study.world.vehicle import wing_span_m
 
 # Every metric fly() returns; the runner stores them all (main ones as columns, see study.mc.store).
 METRICS = (
     "min_separation_m", "t_min_s", "horizontal_sep_m", "vertical_sep_m", "nmac", "lowc", "maneuvered",
     "avoid_start_s", "avoid_stop_s", "n_avoid_intervals", "n_switches", "max_path_deviation_m", "time_to_rejoin_s",
     "outcome", "flown_s",
-    # assumption-violation metrics: how far the flight departed from the paper's model (study.engine)
+    # assumption-violation metrics: how far the flight departed from the paper's model (study.encounter.engine)
     "max_roll_rad", "max_sideslip_rad", "airspeed_excursion_m_s", "rate_error_rms_rad_s", "rate_error_max_rad_s",
     "pitch_rate_error_rms_rad_s", "yaw_rate_error_rms_rad_s",
 )
@@ -45,8 +46,8 @@ def saa_params(arm: dict[str, Any]):
 
 def encounter_scenario(record: dict[str, Any], arm: dict[str, Any], seed: int):
     """The ``Scenario`` that flies this encounter under this arm."""
-    from study.scenario import Scenario, atmosphere_from_mapping, maneuver_from_mapping
-    from study.sensor import SensorParams
+    from study.encounter.scenario import Scenario, atmosphere_from_mapping, maneuver_from_mapping
+    from study.world.sensor import SensorParams
 
     groups = split_overrides(arm.get("overrides", {}))
     flight = record.get("flight", {})
@@ -86,7 +87,7 @@ def encounter_scenario(record: dict[str, Any], arm: dict[str, Any], seed: int):
 
 
 def fly(record: dict[str, Any], arm: dict[str, Any], seed: int) -> dict[str, Any]:
-    from study.engine import Outcome, run_encounter
+    from study.encounter.engine import Outcome, run_encounter
 
     result = run_encounter(encounter_scenario(record, arm, seed), seed=seed)
     if result.outcome is Outcome.DIVERGED:

@@ -1,7 +1,8 @@
 """Re-flying stored runs of a study from their seeds, checked against what is stored, and their time series.
 
 A stored run holds its encounter record, its arm and its flight seed (``study.mc.store.refly_spec``); flying that
-again through ``study.mc.flight.encounter_scenario`` and ``study.engine.run_encounter`` (what the runner's flight
+again through ``study.mc.flight.encounter_scenario`` and ``study.encounter.engine.run_encounter`` (what the runner's
+flight
 function does) gives the full ``EncounterResult`` with its log, which the store does not keep. Everything is
 seeded, so the re-flown metrics must equal the stored ones bit for bit; ``result.extra["metric_differences"]``
 lists any that do not (empty when they all match).
@@ -24,7 +25,7 @@ from study.mc import store
 
 def fly_spec(spec: dict[str, Any]):
     """Fly a ``store.refly_spec`` again; the ``EncounterResult`` with ``extra`` filled in (see the module doc)."""
-    from study.engine import run_encounter
+    from study.encounter.engine import run_encounter
     from study.mc.flight import encounter_scenario
 
     seed = int(spec["seed"])
@@ -127,7 +128,7 @@ def timeseries(result) -> pd.DataFrame:
     """One row per logged frame of an ``EncounterResult``: time, both aircraft's positions and attitudes, the
     host's rates, air data and surfaces, the true bearing, detections, SAA mode, commands and envelope; plus
     ``separation_m`` (3-D, at the frame) and ``path_deviation_m``. The run's ids (``extra``) lead each row."""
-    from study import metrics
+    from study.encounter import metrics
 
     log = result.log
     cols: dict[str, Any] = {}

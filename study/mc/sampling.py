@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from study.mc.studyfile import Study
-from study.vehicle import AircraftInit
+from study.world.vehicle import AircraftInit
 
 _MIN_HORIZONTAL_CLOSING_M_S = 0.5
 _MAX_REDRAWS = 200

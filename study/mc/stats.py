@@ -1,6 +1,6 @@
 """Study metrics with uncertainty: rates with Wilson intervals, the paired risk ratio, distribution summaries.
 
-Definitions (``study.metrics`` holds the thresholds; every rate is over runs with status 'ok'):
+Definitions (``study.encounter.metrics`` holds the thresholds; every rate is over runs with status 'ok'):
 
     P(NMAC)         share of threatening encounters with an NMAC: closer than 500 ft (152.4 m) horizontally and
                     100 ft (30.48 m) vertically at the same time.

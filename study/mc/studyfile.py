@@ -21,8 +21,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from study.encounter.metrics import WELL_CLEAR_HORIZONTAL_M, WELL_CLEAR_VERTICAL_M
 from study.mc.distributions import Distribution, DistributionError, parse_distribution
-from study.metrics import WELL_CLEAR_HORIZONTAL_M, WELL_CLEAR_VERTICAL_M
 
 ENCOUNTER_FIELDS = (
     "miss_horizontal_m",
@@ -269,8 +269,8 @@ def parse_study(source: str, text: str) -> Study:
 def _check_rate_autopilot_intruders(source: str, arms: list[dict[str, Any]], encounter: dict[str, Any],
                                     non_threatening: dict[str, Any]) -> None:
     """In JSBSim, a manoeuvring intruder or a steady wind needs an intruder with the rate autopilot (the c172p
-    holds a ground line only; study.scenario.check_flyable says the same for one scenario)."""
-    from study.scenario import RATE_AUTOPILOT_MODELS
+    holds a ground line only; study.encounter.scenario.check_flyable says the same for one scenario)."""
+    from study.encounter.scenario import RATE_AUTOPILOT_MODELS
 
     names: set[str] = set()
     for table in (encounter, non_threatening):

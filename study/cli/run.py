@@ -18,8 +18,8 @@ def register(sub) -> None:
 
 
 def _run(args) -> int:
-    from study.engine import run_encounter
-    from study.scenario import ScenarioError, load_scenario
+    from study.encounter.engine import run_encounter
+    from study.encounter.scenario import ScenarioError, load_scenario
 
     try:
         scenario = load_scenario(args.scenario)

@@ -1,4 +1,5 @@
-"""The ``saa`` command line. Each sub-command lives in its own module under ``study.commands``."""
+"""The ``saa`` command line. Each sub-command lives in its own module in this package;
+this is the only layer that imports ``reports``."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ import argparse
 import importlib
 import sys
 
-# Sub-command name -> module under study.commands; each module defines ``register(subparsers)`` which adds its
+# Sub-command name -> module under study.cli; each module defines ``register(subparsers)`` which adds its
 # parser and sets ``func`` (called with the parsed namespace, returns an exit code).
 COMMANDS = ("demo", "fly", "run", "mc", "report", "export")
 
@@ -17,7 +18,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
-        importlib.import_module(f"study.commands.{name}").register(sub)
+        importlib.import_module(f"study.cli.{name}").register(sub)
     return parser
 
 

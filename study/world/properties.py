@@ -79,7 +79,7 @@ IC_VT = _w("ic/vt-fps", "ft/s", FT_M)
 IC_P = _w("ic/p-rad_sec", "rad/s")
 IC_Q = _w("ic/q-rad_sec", "rad/s")
 IC_R = _w("ic/r-rad_sec", "rad/s")
-# re-initialisation in a steady wind (study.aircraft.JSBSimAircraft.reset): attitude and ground velocity
+# re-initialisation in a steady wind (study.world.aircraft.JSBSimAircraft.reset): attitude and ground velocity
 IC_THETA = _w("ic/theta-rad", "rad")
 IC_VN = _w("ic/vn-fps", "ft/s", FT_M)
 IC_VE = _w("ic/ve-fps", "ft/s", FT_M)

@@ -1,6 +1,7 @@
-"""The kinematic reference aircraft (a point mass, as the paper validated on) and its reference scenarios.
+"""The kinematic reference aircraft (a point mass, as the paper validated on) (its reference scenarios:
+``study.encounter.reference``).
 
-The encounter itself is flown by ``study.engine`` like any other; only the flight model differs.
+The encounter itself is flown by ``study.encounter.engine`` like any other; only the flight model differs.
 
 ``KinematicAircraft`` flies at constant airspeed along its body x axis with zero roll, zero angle of attack and
 sideslip, in calm air. Commanded pitch and yaw body rates are applied exactly: with zero roll the 3-2-1 Euler
@@ -11,7 +12,7 @@ RK4 error per step is ~(0.0035 rad)^5 -- far below a millimetre.
 
 Steady wind (``wind_ned_m_s``, the air mass's velocity): the aircraft flies the same way through the air mass and
 the wind adds to its ground velocity (position rate = air velocity + wind); the reported inertial velocity, in NED
-and in body axes, includes it. Turbulence is not modelled (``study.scenario`` rejects it for this model).
+and in body axes, includes it. Turbulence is not modelled (``study.encounter.scenario`` rejects it for this model).
 """
 
 from __future__ import annotations
@@ -21,9 +22,8 @@ import math
 import numpy as np
 
 from saa_core.conventions import rotation_body_from_ned
-from saa_core.params import SAAParams
-from study.state import AircraftState
-from study.vehicle import AircraftInit, wing_span_m
+from study.world.state import AircraftState
+from study.world.vehicle import AircraftInit
 
 
 def _derivative(x: np.ndarray, airspeed_m_s: float, q: float, r: float, wind=None) -> np.ndarray:
@@ -44,7 +44,7 @@ def _derivative(x: np.ndarray, airspeed_m_s: float, q: float, r: float, wind=Non
 
 
 class KinematicAircraft:
-    """Point-mass aircraft implementing ``study.vehicle.Vehicle``."""
+    """Point-mass aircraft implementing ``study.world.vehicle.Vehicle``."""
 
     def __init__(
         self, init: AircraftInit, name: str, max_step_s: float = 0.01, wind_ned_m_s=(0.0, 0.0, 0.0)
@@ -119,63 +119,3 @@ class KinematicAircraft:
             alpha_rad=0.0,
             beta_rad=0.0,
         )
-
-
-# --- Reference scenario ---------------------------------------------------------------------------------------
-
-
-def reference_scenario(
-    host: AircraftInit,
-    intruder: AircraftInit,
-    params: SAAParams | None = None,
-    duration_s: float = 80.0,
-    max_detection_range_m: float = math.inf,
-):
-    """The paper's validation set-up as a ``Scenario`` for ``study.engine``: kinematic aircraft, an ideal camera
-    (no noise, every in-view target detected out to ``max_detection_range_m``), the SAA at 10 Hz."""
-    from study.scenario import Scenario
-    from study.sensor import SensorParams
-
-    params = SAAParams() if params is None else params
-    sensor = SensorParams(
-        frame_rate_hz=params.saa_rate_hz, pixel_noise_px=0.0, detection_p50_px=0.0, detection_scale_px=0.0,
-        max_detection_range_m=max_detection_range_m,
-    )
-    return Scenario(
-        name="kinematic reference", source="study.kinematic", duration_s=duration_s, dynamics="kinematic",
-        physics_rate_hz=100.0, seed=0, origin_lat_deg=47.0, origin_lon_deg=8.0, origin_height_m=0.0,
-        host=host, intruder=intruder, intruder_span_m=wing_span_m("kinematic"), intruder_behaviour="straight",
-        saa_enabled=True, saa=params, sensor=sensor, turn_mode="skid", airspeed_hold=True,
-    )
-
-
-# --- Reference encounters -------------------------------------------------------------------------------------
-
-REFERENCE_SPEED_M_S = 20.0  # the paper's simulations
-REFERENCE_ALTITUDE_M = 100.0
-
-
-def head_on_reference(range_m: float = 1400.0) -> tuple[AircraftInit, AircraftInit]:
-    """Host north, intruder south on the same line and altitude, ``range_m`` apart: collision at range/40 s."""
-    z = -REFERENCE_ALTITUDE_M
-    host = AircraftInit("kinematic", (0.0, 0.0, z), 0.0, 0.0, REFERENCE_SPEED_M_S)
-    intruder = AircraftInit("kinematic", (range_m, 0.0, z), math.pi, 0.0, REFERENCE_SPEED_M_S)
-    return host, intruder
-
-
-def crossing_reference(
-    t_collision_s: float = 40.0,
-    crossing_angle_rad: float = math.pi / 2,
-    intruder_flight_path_rad: float = math.radians(-3.0),
-) -> tuple[AircraftInit, AircraftInit]:
-    """Host north; the intruder comes from the right, crossing at ``crossing_angle_rad`` (course difference),
-    descending at ``intruder_flight_path_rad`` from above, so both reach one point at ``t_collision_s``."""
-    z = -REFERENCE_ALTITUDE_M
-    v = REFERENCE_SPEED_M_S
-    host = AircraftInit("kinematic", (0.0, 0.0, z), 0.0, 0.0, v)
-    meet = np.array([v * t_collision_s, 0.0, z])
-    heading = -crossing_angle_rad  # from the right (east) for a positive angle
-    intruder_probe = AircraftInit("kinematic", (0.0, 0.0, 0.0), heading, intruder_flight_path_rad, v)
-    start = meet - intruder_probe.velocity_ned_m_s() * t_collision_s
-    intruder = AircraftInit("kinematic", tuple(float(c) for c in start), heading, intruder_flight_path_rad, v)
-    return host, intruder

@@ -7,7 +7,8 @@ JSBSim's own stepping at the physics rate, with the rate autopilot in its XML sy
 120 Hz loop.
 
 Stress options (``docs/stress-options.md``), each off by default so that the paper's set-up flies exactly as before:
-an intruder behaviour (``study.intruder``: its rate commands are sent every frame), a steady wind (both aircraft
+an intruder behaviour (``study.encounter.intruder``: its rate commands are sent every frame), a steady wind (both
+aircraft
 start with their airspeed and heading and drift with the air mass; the planned path, the intruder's line and the
 return waypoint move with it, so the calm-air CPA geometry is kept), turbulence (JSBSim's, seeded from the run
 seed), the avoidance logic (``saa_core.logic``), roll de-rotation of the SAA's inputs and a true-range oracle.
@@ -26,13 +27,13 @@ import numpy as np
 from saa_core.camera import PinholeCamera
 from saa_core.conventions import bearing_from_body, rotation_body_from_ned
 from saa_core.supervisor import Supervisor
-from study import metrics
+from study.encounter import metrics
+from study.encounter.intruder import IntruderGuidance, air_mass_state
+from study.encounter.scenario import Scenario, check_flyable
 from study.errors import AircraftDiverged
-from study.guidance import PathFollower, StraightPath
-from study.intruder import IntruderGuidance, air_mass_state
-from study.scenario import Scenario, check_flyable
-from study.sensor import CameraSensor, undistort_to_bearing
-from study.vehicle import AircraftInit, Vehicle
+from study.world.guidance import PathFollower, StraightPath
+from study.world.sensor import CameraSensor, undistort_to_bearing
+from study.world.vehicle import AircraftInit, Vehicle
 
 
 class Outcome(enum.Enum):
@@ -116,14 +117,14 @@ def make_vehicle(init: AircraftInit, scenario: Scenario, role: str, seed: int | 
     scenario's) seeds the turbulence."""
     atmosphere = scenario.atmosphere
     if scenario.dynamics == "kinematic":
-        from study.kinematic import KinematicAircraft
+        from study.world.kinematic import KinematicAircraft
 
         if atmosphere.windy:
             return KinematicAircraft(init, name=role, wind_ned_m_s=atmosphere.wind_ned_m_s)
         return KinematicAircraft(init, name=role)
-    from study.aircraft import JSBSimAircraft
-    from study.autopilot import TurnMode
-    from study.geodesy import GeodeticOrigin
+    from study.world.aircraft import JSBSimAircraft
+    from study.world.autopilot import TurnMode
+    from study.world.geodesy import GeodeticOrigin
 
     origin = GeodeticOrigin(
         lat_rad=math.radians(scenario.origin_lat_deg),

@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from study.state import AircraftState
+from study.world.state import AircraftState
 
 
 def _point(name: str, value) -> np.ndarray:

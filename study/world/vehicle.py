@@ -7,7 +7,7 @@ from typing import Protocol
 
 import numpy as np
 
-from study.state import AircraftState
+from study.world.state import AircraftState
 
 
 @dataclass(frozen=True)

@@ -27,10 +27,10 @@ def register(sub) -> None:
 def _run(args) -> int:
     import numpy as np
 
-    from study.aircraft import JSBSimAircraft
-    from study.autopilot import TurnMode
     from study.errors import SAAStudyError
-    from study.vehicle import AircraftInit
+    from study.world.aircraft import JSBSimAircraft
+    from study.world.autopilot import TurnMode
+    from study.world.vehicle import AircraftInit
 
     model = MODELS[args.aircraft]
     airspeed = args.airspeed if args.airspeed is not None else DEFAULT_AIRSPEED_M_S[args.aircraft]

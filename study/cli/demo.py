@@ -14,9 +14,9 @@ def register(sub) -> None:
 
 def _run(args) -> int:
     from reports.encounter_report import write_encounter_report
-    from study.commands.run import format_summary
-    from study.engine import run_encounter
-    from study.scenario import load_scenario
+    from study.cli.run import format_summary
+    from study.encounter.engine import run_encounter
+    from study.encounter.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
     on, off = run_encounter(scenario, saa_enabled=True), run_encounter(scenario, saa_enabled=False)

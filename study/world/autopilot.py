@@ -16,12 +16,12 @@ from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from study import properties as P
-from study.guidance import PathFollower, StraightPath
-from study.state import AircraftState
+from study.world import properties as P
+from study.world.guidance import PathFollower, StraightPath
+from study.world.state import AircraftState
 
 if TYPE_CHECKING:
-    from study.aircraft import JSBSimAircraft
+    from study.world.aircraft import JSBSimAircraft
 
 
 class TurnMode(enum.IntEnum):
@@ -42,7 +42,7 @@ class RateAutopilot:
         self.command_rates(0.0, 0.0)
 
     def engage(self, turn_mode: TurnMode, airspeed_hold: bool, airspeed_m_s: float, trim) -> None:
-        """Start from the trimmed controls (``trim``: a ``study.aircraft.TrimPoint``)."""
+        """Start from the trimmed controls (``trim``: a ``study.world.aircraft.TrimPoint``)."""
         self.io.write(P.AP_THROTTLE_TRIM, trim.throttle_norm)
         self.io.write(P.AP_ELEVATOR_TRIM, trim.elevator_norm)
         self.io.write(P.AP_AILERON_TRIM, trim.aileron_norm)
@@ -104,7 +104,7 @@ class LineHold(Protocol):
 
 
 class RateLineHold:
-    """Outer loop for a model with the rate autopilot: ``study.guidance`` path following -> rate commands."""
+    """Outer loop for a model with the rate autopilot: ``study.world.guidance`` path following -> rate commands."""
 
     def __init__(self, aircraft: JSBSimAircraft, line: Line):
         self.aircraft = aircraft

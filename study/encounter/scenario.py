@@ -20,12 +20,12 @@ from pathlib import Path
 from typing import Any
 
 from saa_core.params import SAAParams
+from study.encounter.intruder import BEHAVIOURS, PURSUIT_LAWS, IntruderManeuver
 from study.errors import SAAStudyError
-from study.intruder import BEHAVIOURS, PURSUIT_LAWS, IntruderManeuver
-from study.sensor import SensorParams
-from study.vehicle import AircraftInit
+from study.world.sensor import SensorParams
+from study.world.vehicle import AircraftInit
 
-SCENARIO_DIR = Path(__file__).parent / "scenarios"
+SCENARIO_DIR = Path(__file__).resolve().parents[1] / "scenarios"
 DYNAMICS = ("jsbsim", "kinematic")
 TURN_MODES = ("skid", "bank")
 INTRUDER_BEHAVIOURS = BEHAVIOURS

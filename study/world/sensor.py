@@ -4,7 +4,7 @@ Per frame (called at the camera frame times, ``SensorParams.frame_rate_hz``):
 
 1. Relative position in body axes ``p_b = R_bn (p_int - p_host)`` with the host's full attitude (roll and pitch move
    the image), the camera at the body origin looking along ``x_b``.
-2. Imaged pixel: the ideal pinhole pixel, through the lens distortion when enabled (``study.lens``). The target is
+2. Imaged pixel: the ideal pinhole pixel, through the lens distortion when enabled (``study.world.lens``). The target is
    visible if it is in front, not beyond the lens fold radius, and its imaged pixel is inside ``[0, W] x [0, H]``.
 3. Detection: a visible target within ``max_detection_range_m`` is detected with probability
    ``1 / (1 + exp(-(s - p50) / scale))`` of its apparent size ``s = span / range * fx`` (px).
@@ -32,9 +32,9 @@ import numpy as np
 
 from saa_core.conventions import rotation_body_from_ned
 from saa_core.types import Bearing
-from study.lens import Lens
-from study.sensor_params import SensorParams
-from study.state import AircraftState
+from study.world.lens import Lens
+from study.world.sensor_params import SensorParams
+from study.world.state import AircraftState
 
 __all__ = [
     "CameraSensor",

@@ -3,7 +3,7 @@
 The gold values live in one data file, ``tests/data/separation_gold.toml``, with their tolerances. They are
 regenerated (then reviewed, and committed) with::
 
-    python -m study.regression --update
+    python -m study.encounter.regression --update
 
 and checked by ``tests/test_regression_separation.py``, which prints a table of what moved on failure.
 """
@@ -18,10 +18,10 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from study.engine import run_encounter
-from study.scenario import load_scenario
+from study.encounter.engine import run_encounter
+from study.encounter.scenario import load_scenario
 
-GOLD_PATH = Path(__file__).resolve().parent.parent / "tests" / "data" / "separation_gold.toml"
+GOLD_PATH = Path(__file__).resolve().parents[2] / "tests" / "data" / "separation_gold.toml"
 PINNED = ("min_separation_m", "avoid_start_s", "avoid_stop_s")
 DEFAULT_TOLERANCE = {"min_separation_m": 5.0, "avoid_start_s": 0.25, "avoid_stop_s": 0.5}
 
@@ -80,7 +80,8 @@ def compare(gold: dict, measured: Measured) -> list[tuple[str, object, object, s
 def format_rows(case: str, rows) -> str:
     lines = [f"{case}: moved from the reviewed gold values ({GOLD_PATH.name})"]
     lines += [f"  {k:18s} gold {w!s:>10s}  now {g!s:>10s}  allowed {a}" for k, w, g, a in rows]
-    lines.append("  (if the change is intended: python -m study.regression --update, review the diff, commit)")
+    lines.append("  (if the change is intended: python -m study.encounter.regression --update, review the diff, "
+                 "commit)")
     return "\n".join(lines)
 
 
@@ -88,7 +89,7 @@ def write_gold(path: Path = GOLD_PATH) -> None:
     old = load_gold(path) if path.exists() else {}
     out = [
         "# Reviewed separation regression values: SAA on (pinned with tolerances) and the NMAC facts on and off.",
-        "# Regenerate with `python -m study.regression --update`, review the diff, commit. A case with",
+        "# Regenerate with `python -m study.encounter.regression --update`, review the diff, commit. A case with",
         "# saa_on_nmac = true is a known failure of the method, pinned so that it stays visible.",
         "",
     ]
@@ -136,7 +137,7 @@ def comparison_table() -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m study.regression", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m study.encounter.regression", description=__doc__.splitlines()[0])
     parser.add_argument("--update", action="store_true", help=f"re-measure and rewrite {GOLD_PATH}")
     parser.add_argument("--table", action="store_true", help="print the comparison table with the paper (markdown)")
     args = parser.parse_args(argv)

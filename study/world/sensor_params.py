@@ -13,7 +13,7 @@ from functools import lru_cache
 from typing import Any
 
 from saa_core.camera import PinholeCamera
-from study.lens import check_distortion, pinhole_fov_for_visible_fov
+from study.world.lens import check_distortion, pinhole_fov_for_visible_fov
 
 # Wide-angle action-camera lens profile (OpenCV k1, k2; p1 = p2 = k3 = 0), fitted to a GoPro HERO4 Black in its
 # "Wide" mode: a user-reported OpenCV/Matlab calibration of that camera (1280 x 720, fx = 582.2 px, fy = 582.5 px;

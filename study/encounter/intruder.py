@@ -13,7 +13,7 @@ Behaviours (``[intruder] behaviour`` of a scenario; ``docs/stress-options.md``):
 
 Trigger: every manoeuvre starts ``maneuver_start_s`` after the start of the encounter -- a host-independent trigger,
 so that every arm of a study (SAA on or off, any sensor) meets the same intruder. Before it, and for "straight" in
-wind, the intruder follows its initial line with ``study.guidance.PathFollower``, the law of its own line hold.
+wind, the intruder follows its initial line with ``study.world.guidance.PathFollower``, the law of its own line hold.
 
 Frames: the guidance works on states in the air-mass frame (position minus wind * t, velocity minus wind, see
 ``air_mass_state``), so a steady wind carries the whole manoeuvre along, as it carries the host's planned path.
@@ -31,9 +31,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from study.guidance import PathFollower, StraightPath
-from study.state import AircraftState
-from study.vehicle import AircraftInit
+from study.world.guidance import PathFollower, StraightPath
+from study.world.state import AircraftState
+from study.world.vehicle import AircraftInit
 
 BEHAVIOURS = ("straight", "turning", "climbing", "pursuit")
 PURSUIT_LAWS = ("pure", "lead")

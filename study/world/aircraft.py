@@ -6,7 +6,7 @@ docs/autopilot.md). The host model carries the rate autopilot of ``aircraft/host
 which runs inside JSBSim (60 Hz at the default 120 Hz step); Python only writes commands, at 10 Hz. A diverged
 aircraft raises ``AircraftDiverged`` instead of returning NaN.
 
-Local frame: position is the exact local tangent plane at the origin (``study.geodesy``), so distances between
+Local frame: position is the exact local tangent plane at the origin (``study.world.geodesy``), so distances between
 aircraft are exact. Velocity and Euler angles are JSBSim's, taken w.r.t. the local NED at the aircraft; that frame
 is tilted from the origin's by distance / earth radius, 0.16 mrad per km.
 """
@@ -26,14 +26,14 @@ from pathlib import Path
 import jsbsim
 import numpy as np
 
-from study import properties as P
-from study.autopilot import Line, LineHold, RateAutopilot, TurnMode, make_line_hold
 from study.errors import AircraftDiverged, SAAStudyError
-from study.geodesy import GeodeticOrigin, LocalFrame
-from study.state import AircraftState
-from study.vehicle import AircraftInit
+from study.world import properties as P
+from study.world.autopilot import Line, LineHold, RateAutopilot, TurnMode, make_line_hold
+from study.world.geodesy import GeodeticOrigin, LocalFrame
+from study.world.state import AircraftState
+from study.world.vehicle import AircraftInit
 
-PROJECT_AIRCRAFT_DIR = Path(__file__).resolve().parent.parent / "aircraft"
+PROJECT_AIRCRAFT_DIR = Path(__file__).resolve().parents[2] / "aircraft"
 BUNDLED_MODELS = ("c172p",)  # the only thing taken from JSBSim's package
 HOLD_RATE_HZ = 10.0  # outer-loop (line hold) rate, the SAA command rate
 
@@ -120,7 +120,7 @@ def load_fdm(model: str, aircraft_dir: Path = PROJECT_AIRCRAFT_DIR, rate_hz: flo
 
 
 class JSBSimAircraft:
-    """A JSBSim aircraft flying in the local NED frame; implements ``study.vehicle.Vehicle``."""
+    """A JSBSim aircraft flying in the local NED frame; implements ``study.world.vehicle.Vehicle``."""
 
     def __init__(
         self,
@@ -172,7 +172,7 @@ class JSBSimAircraft:
         airspeed is ``init.airspeed_m_s`` and its heading ``init.heading_rad`` (the ground track drifts).
         ``turbulence``: a key of ``TURBULENCE_LEVELS``, switched on after the trim, its generator seeded with
         ``turbulence_seed``. A model that has flown in wind or turbulence keeps JSBSim state of it (filter states,
-        wind direction): the engine gives such encounters fresh models (``study.engine.make_vehicle``).
+        wind direction): the engine gives such encounters fresh models (``study.encounter.engine.make_vehicle``).
         """
         if turbulence not in TURBULENCE_LEVELS:
             raise ValueError(f"turbulence {turbulence!r} not one of {', '.join(TURBULENCE_LEVELS)}")
