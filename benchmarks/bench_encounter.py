@@ -3,20 +3,21 @@
     .venv/bin/python benchmarks/bench_encounter.py [--repeats 9] [--scenario paper-1-head-on]
 
 Closed loop: ``study.encounter.engine.run_encounter`` on the scenario (SAA on, JSBSim), timed from the call to its
-return:
-supervisor, sensor and path-follower set-up, reset + trim of both aircraft, the 10 Hz loop, log and metrics.
-Bare: the same two ``JSBSimAircraft`` objects the engine uses (``engine.make_vehicle``: the same cached models,
+return: supervisor, sensor and path-follower set-up, load + reset + trim of both aircraft, the 10 Hz loop, log and
+metrics. Bare: the same two aircraft built by ``engine.make_vehicle`` (a fresh model each, as the engine does;
 reset and trimmed the same way, the rate autopilot engaged with zero rate commands and its airspeed hold), then
-``fdm.run()`` in a plain Python loop for the same number of 120 Hz steps per aircraft. Not in bare: the reset and
-trim, the intruder's 10 Hz Python line hold, ``advance``'s state samples and divergence checks, any command write.
-Goal: closed loop at most 1.3x bare.
+``fdm.run()`` in a plain Python loop for the same number of 120 Hz steps per aircraft. Not in bare: the load, reset
+and trim, the intruder's line hold, ``advance``'s state samples and divergence checks, any command write.
+Goal (issue #12): closed loop at most 2.0x bare (stretch 1.5x). ``bench_speed.py`` compares with the baseline tag.
 Overhead, lightly timed: the advance-only loop (both aircraft through ``JSBSimAircraft.advance``, nothing else),
 and one timer on ``advance`` inside the closed loop, split the overhead into advance's own Python, JSBSim's steps
 running slower between the loop's Python (evicted caches; bare stepping with an L2-sized buffer touched between
-frames shows the same) and the Python outside advance. Breakdown: encounters with timing wrappers on every phase
-(exclusive times: a phase does not include the wrapped phases it calls; the wrappers inflate small, frequent calls),
-then one under cProfile for the top functions. Timings are medians of interleaved repeats with their min-max: the
-machine is shared and single runs vary by tens of percent.
+frames shows the same) and the Python outside advance. Breakdown: encounters with timing wrappers on every phase,
+patched on the classes (the engine builds new aircraft, sensor and supervisor objects every encounter), with
+exclusive times: a phase does not include the wrapped phases it calls; the wrappers inflate small, frequent calls.
+Then one encounter under cProfile for the top functions. Every time is CPU time of this thread
+(``time.thread_time``): wall-clock on a shared machine swings several-fold. Printed: median (min, max) of
+interleaved repeats.
 """
 
 from __future__ import annotations
@@ -38,18 +39,18 @@ from saa_core.supervisor import Supervisor
 from study.encounter import engine
 from study.encounter.scenario import load_scenario
 from study.world.aircraft import JSBSimAircraft
-from study.world.autopilot import RateLineHold
+from study.world.autopilot import RateLineHold, SurfaceLineHold
 from study.world.sensor import CameraSensor
 from study.world.state import AircraftState
 
-GOAL_RATIO = 1.3
+GOAL_RATIO, STRETCH_RATIO = 2.0, 1.5  # issue #12; about 1.2 is the floor with no Python per frame
 FLUSH_BYTES = 4 << 20  # the L2 size of the machine this was written on
 
 
 def closed_loop_s(scenario) -> float:
-    t0 = time.perf_counter()
+    t0 = time.thread_time()
     engine.run_encounter(scenario, saa_enabled=True)
-    return time.perf_counter() - t0
+    return time.thread_time() - t0
 
 
 def steps_per_aircraft(scenario) -> int:
@@ -60,7 +61,7 @@ def steps_per_aircraft(scenario) -> int:
 
 
 def both_vehicles(scenario) -> list[JSBSimAircraft]:
-    """The engine's own two aircraft (cached models), reset and trimmed by ``engine.make_vehicle``."""
+    """Two aircraft as the engine builds them (``engine.make_vehicle``: a fresh model each, reset and trimmed)."""
     return [engine.make_vehicle(scenario.host, scenario, "host"),
             engine.make_vehicle(scenario.intruder, scenario, "intruder")]  # fmt: skip
 
@@ -73,23 +74,23 @@ def bare_s(scenario, flush_bytes: int = 0) -> float:
     fdms = [v.fdm for v in both_vehicles(scenario)]
     n = steps_per_aircraft(scenario)
     if not flush_bytes:
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         for fdm in fdms:
             run = fdm.run
             for _ in range(n):
                 run()
-        return time.perf_counter() - t0
+        return time.thread_time() - t0
     buf = np.zeros(flush_bytes // 8)
     per_frame = round(scenario.physics_rate_hz / scenario.sensor.frame_rate_hz)
     total = 0.0
     for _ in range(n // per_frame):
         buf += 1.0
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         for fdm in fdms:
             run = fdm.run
             for _ in range(per_frame):
                 run()
-        total += time.perf_counter() - t0
+        total += time.thread_time() - t0
     return total
 
 
@@ -100,11 +101,11 @@ def advance_only_s(scenario) -> float:
     engine.fly_straight(intruder, scenario.intruder)
     frames = steps_per_aircraft(scenario) // round(scenario.physics_rate_hz / scenario.sensor.frame_rate_hz)
     dt = 1.0 / scenario.sensor.frame_rate_hz
-    t0 = time.perf_counter()
+    t0 = time.thread_time()
     for _ in range(frames):
         host.advance(dt)
         intruder.advance(dt)
-    return time.perf_counter() - t0
+    return time.thread_time() - t0
 
 
 def advance_in_loop_s(scenario) -> tuple[float, float]:
@@ -126,11 +127,11 @@ class PhaseTimer:
     def wrap(self, phase: str, fn: Callable) -> Callable:
         def timed(*args, **kwargs):
             self._stack.append(0.0)
-            t0 = time.perf_counter()
+            t0 = time.thread_time()
             try:
                 return fn(*args, **kwargs)
             finally:
-                elapsed = time.perf_counter() - t0
+                elapsed = time.thread_time() - t0
                 self.totals[phase] += elapsed - self._stack.pop()
                 self.calls[phase] += 1
                 if self._stack:
@@ -139,13 +140,16 @@ class PhaseTimer:
         return timed
 
 
+PATH_PHASE = "host path follower (command, return_waypoint)"
+READ_PHASE = "state: JSBSim property reads (_read_sample)"
 PHASES = (  # (label, owner, attribute); owner None = patched per object below
     ("sensor: CameraSensor.frame", CameraSensor, "frame"),
     ("sensor: undistort_to_bearing", engine, "undistort_to_bearing"),
     ("supervisor step (saa_core)", Supervisor, "step"),
-    ("host path follower (command, return_waypoint)", None, None),
+    (PATH_PHASE, None, None),
     ("intruder line hold (Python, 10 Hz)", RateLineHold, "update"),
-    ("state: JSBSim property reads (_read_sample)", None, None),
+    ("intruder line hold (Python, 10 Hz)", SurfaceLineHold, "update"),
+    (READ_PHASE, None, None),
     ("state: AircraftState building (_state_from)", JSBSimAircraft, "_state_from"),
     ("state: own_state()", AircraftState, "own_state"),
     ("state: JSBSimAircraft.state() rest", JSBSimAircraft, "state"),
@@ -155,8 +159,8 @@ PHASES = (  # (label, owner, attribute); owner None = patched per object below
     ("recorder: alloc + finish", engine._Recorder, "__init__"),
     ("recorder: alloc + finish", engine._Recorder, "finish"),
     ("metrics (compute_metrics)", engine, "compute_metrics"),
-    ("set-up: reset + trim (make_vehicle)", engine, "make_vehicle"),
-    ("set-up: reset + trim (make_vehicle)", engine, "fly_straight"),
+    ("set-up: load + reset + trim (make_vehicle)", engine, "make_vehicle"),
+    ("set-up: load + reset + trim (make_vehicle)", engine, "fly_straight"),
     ("set-up: Supervisor + CameraSensor", Supervisor, "__init__"),
     ("set-up: Supervisor + CameraSensor", CameraSensor, "__init__"),
     ("advance: fdm.run() steps + chunk loop", JSBSimAircraft, "advance"),
@@ -167,24 +171,25 @@ REST = "engine loop body + other set-up (run_encounter rest)"
 @contextlib.contextmanager
 def instrumented(timer: PhaseTimer, scenario) -> Iterator[None]:
     """Timing wrappers on every phase of ``run_encounter``; all removed on exit."""
-    vehicles = both_vehicles(scenario)  # cached: the engine reuses these objects
     planned = engine.planned_path
+    init = JSBSimAircraft.__init__
 
     def planned_path(init, saa):
         path = planned(init, saa)
-        path.command = timer.wrap(PHASES[3][0], path.command)
-        path.return_waypoint = timer.wrap(PHASES[3][0], path.return_waypoint)
+        path.command = timer.wrap(PATH_PHASE, path.command)
+        path.return_waypoint = timer.wrap(PATH_PHASE, path.return_waypoint)
         return path
+
+    def aircraft_init(self, *args, **kwargs):  # the sample reader is a per-object closure: wrap it on each new one
+        init(self, *args, **kwargs)
+        self._read_sample = timer.wrap(READ_PHASE, self._read_sample)
 
     with contextlib.ExitStack() as stack:
         for label, owner, attribute in PHASES:
             if owner is not None:
                 stack.enter_context(mock.patch.object(owner, attribute, timer.wrap(label, getattr(owner, attribute))))
         stack.enter_context(mock.patch.object(engine, "planned_path", planned_path))
-        for vehicle in vehicles:
-            stack.enter_context(
-                mock.patch.object(vehicle, "_read_sample", timer.wrap(PHASES[5][0], vehicle._read_sample))
-            )
+        stack.enter_context(mock.patch.object(JSBSimAircraft, "__init__", aircraft_init))
         yield
 
 
@@ -193,9 +198,9 @@ def instrumented_s(scenario) -> tuple[float, dict[str, float], dict[str, int]]:
     timer = PhaseTimer()
     with instrumented(timer, scenario):
         run = timer.wrap(REST, engine.run_encounter)
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         run(scenario, saa_enabled=True)
-        total = time.perf_counter() - t0
+        total = time.thread_time() - t0
     return total, dict(timer.totals), dict(timer.calls)
 
 
@@ -237,7 +242,7 @@ def main() -> None:
     if scenario.dynamics != "jsbsim":
         raise SystemExit(f"{args.scenario} is not a JSBSim scenario")
 
-    closed_loop_s(scenario)  # warm-up: loads both models into the engine's cache, imports, first-run effects
+    closed_loop_s(scenario)  # warm-up: imports, model files in the page cache, first-run effects
     bare_s(scenario)
     m: dict[str, list[float]] = defaultdict(list)
     phases: dict[str, list[float]] = defaultdict(list)
@@ -261,8 +266,8 @@ def main() -> None:
 
     print(
         f"{scenario.name}: {scenario.duration_s:.0f} s simulated, SAA on, {scenario.physics_rate_hz:.0f} Hz "
-        f"JSBSim, {scenario.sensor.frame_rate_hz:.0f} Hz loop; ms, median (min, max) of {args.repeats} "
-        "interleaved repeats"
+        f"JSBSim, {scenario.sensor.frame_rate_hz:.0f} Hz loop; thread CPU ms, median (min, max) of "
+        f"{args.repeats} interleaved repeats"
     )
     print(f"  closed loop (run_encounter)                        {spread(m['closed'], 1e3)}")
     print(
@@ -272,7 +277,8 @@ def main() -> None:
     print(
         f"  ratio closed / bare (per repeat pair)              {statistics.median(ratios):7.2f}  "
         f"(min {min(ratios):.2f}, max {max(ratios):.2f})   goal <= {GOAL_RATIO}: "
-        f"{'met' if statistics.median(ratios) <= GOAL_RATIO else 'MISSED'}"
+        f"{'met' if statistics.median(ratios) <= GOAL_RATIO else 'MISSED'}, stretch <= {STRETCH_RATIO}: "
+        f"{'met' if statistics.median(ratios) <= STRETCH_RATIO else 'MISSED'}"
     )
     print(
         f"  closed loop: simulated s per wall s                {scenario.duration_s / med['closed']:7.1f}  "
