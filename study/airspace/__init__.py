@@ -1,0 +1,1 @@
+"""Standard airspace encounters: the MIT Lincoln Laboratory uncorrelated encounter models, sampled natively."""
