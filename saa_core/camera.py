@@ -21,6 +21,17 @@ def _finite_array(name: str, value) -> np.ndarray:
     return arr
 
 
+def _floats(*values) -> bool:
+    """True when every value is a float (Python or numpy scalar): the per-frame case, done with ``math``."""
+    return all(isinstance(v, float) for v in values)
+
+
+def _finite_floats(names: tuple[str, str], a: float, b: float) -> None:
+    for name, value in zip(names, (a, b), strict=True):
+        if not math.isfinite(value):
+            raise ValueError(f"{name} must be finite, got {value!r}")
+
+
 def _scalar_or_array(arr: np.ndarray):
     """Return a Python scalar for 0-d results so scalar callers get scalars back."""
     return arr.item() if arr.ndim == 0 else arr
@@ -45,14 +56,17 @@ class PinholeCamera:
             # tan(fov / 2) must be positive and finite, so the field of view is in (0, pi).
             if not (math.isfinite(value) and 0.0 < value < math.pi):
                 raise ValueError(f"{name} must be in (0, pi), got {value!r}")
+        # Derived once (not fields: equality, hashing and replace() still see only the four above).
+        object.__setattr__(self, "_fx", (self.width_px / 2.0) / math.tan(self.hfov_rad / 2.0))
+        object.__setattr__(self, "_fy", (self.height_px / 2.0) / math.tan(self.vfov_rad / 2.0))
 
     @property
     def fx_px(self) -> float:
-        return (self.width_px / 2.0) / math.tan(self.hfov_rad / 2.0)
+        return self._fx
 
     @property
     def fy_px(self) -> float:
-        return (self.height_px / 2.0) / math.tan(self.vfov_rad / 2.0)
+        return self._fy
 
     @property
     def cx_px(self) -> float:
@@ -74,6 +88,13 @@ class PinholeCamera:
 
     def bearing_to_pixel(self, azimuth_rad, elevation_rad):
         """Pixel ``(u_px, v_px)`` of a bearing; raises ValueError for bearings not in front of the camera."""
+        if _floats(azimuth_rad, elevation_rad):
+            _finite_floats(("azimuth_rad", "elevation_rad"), azimuth_rad, elevation_rad)
+            cos_az = math.cos(azimuth_rad)
+            if math.cos(elevation_rad) * cos_az <= 0.0:
+                raise ValueError("azimuth_rad/elevation_rad: bearing is not in front of the camera (x_b <= 0)")
+            return (self.width_px / 2.0 + self._fx * math.tan(azimuth_rad),
+                    self.height_px / 2.0 - self._fy * math.tan(elevation_rad) / cos_az)
         az = _finite_array("azimuth_rad", azimuth_rad)
         el = _finite_array("elevation_rad", elevation_rad)
         forward = np.cos(el) * np.cos(az)  # x_b of the unit line of sight
@@ -85,6 +106,11 @@ class PinholeCamera:
 
     def pixel_to_bearing(self, u_px, v_px):
         """Bearing ``(azimuth_rad, elevation_rad)`` of the ray through pixel ``(u_px, v_px)``."""
+        if _floats(u_px, v_px):
+            _finite_floats(("u_px", "v_px"), u_px, v_px)
+            y_over_x = (u_px - self.width_px / 2.0) / self._fx
+            z_over_x = (v_px - self.height_px / 2.0) / self._fy
+            return math.atan(y_over_x), math.atan2(-z_over_x, math.hypot(1.0, y_over_x))
         u = _finite_array("u_px", u_px)
         v = _finite_array("v_px", v_px)
         # Ray direction in body axes, scaled so x_b = 1.
@@ -103,6 +129,14 @@ class PinholeCamera:
 
     def in_view(self, azimuth_rad, elevation_rad):
         """True where the bearing is in the field of view: in front of the camera and inside the image."""
+        if _floats(azimuth_rad, elevation_rad):
+            _finite_floats(("azimuth_rad", "elevation_rad"), azimuth_rad, elevation_rad)
+            cos_az = math.cos(azimuth_rad)
+            if not math.cos(elevation_rad) * cos_az > 0.0:
+                return False
+            u = self.width_px / 2.0 + self._fx * math.tan(azimuth_rad)
+            v = self.height_px / 2.0 - self._fy * math.tan(elevation_rad) / cos_az
+            return 0.0 <= u <= self.width_px and 0.0 <= v <= self.height_px
         az = _finite_array("azimuth_rad", azimuth_rad)
         el = _finite_array("elevation_rad", elevation_rad)
         forward = np.cos(el) * np.cos(az) > 0.0

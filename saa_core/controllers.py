@@ -38,8 +38,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from saa_core.conventions import bearing_from_body, rotation_body_from_ned
-from saa_core.kinematics import interaction_matrices
+from saa_core.conventions import bearing_from_body_xyz, body_from_ned_rows, rotate
+from saa_core.kinematics import l_v_times, l_w_solve, trig
 from saa_core.params import SAAParams
 
 # det(L_w) = -cos(azimuth): the laws are evaluated with the feature's azimuth and elevation clamped to this, so a
@@ -65,16 +65,17 @@ def _finite(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
     return arr
 
 
-def _matrices_at(bearing_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    az, el = np.clip(bearing_rad, -_MAX_MATRIX_ANGLE_RAD, _MAX_MATRIX_ANGLE_RAD)
-    return interaction_matrices(float(az), float(el))
+def _clamped_trig(az: float, el: float) -> tuple[float, float, float, float]:
+    """``kinematics.trig`` at the feature clamped to ``_MAX_MATRIX_ANGLE_RAD`` per axis."""
+    lim = _MAX_MATRIX_ANGLE_RAD
+    return trig(min(max(az, -lim), lim), min(max(el, -lim), lim))
 
 
 def saturate(pitch_rate_rad_s: float, yaw_rate_rad_s: float, params: SAAParams) -> RateCommand:
     """Clip each rate to its limit (per axis, as an autopilot's rate loops would)."""
     q_lim, r_lim = params.pitch_rate_limit_rad_s, params.yaw_rate_limit_rad_s
-    q = float(np.clip(pitch_rate_rad_s, -q_lim, q_lim))
-    r = float(np.clip(yaw_rate_rad_s, -r_lim, r_lim))
+    q = float(min(max(pitch_rate_rad_s, -q_lim), q_lim))
+    r = float(min(max(yaw_rate_rad_s, -r_lim), r_lim))
     return RateCommand(q, r, saturated=(q != pitch_rate_rad_s or r != yaw_rate_rad_s))
 
 
@@ -92,15 +93,21 @@ def design_range_m(params: SAAParams, range_m: float | None = None) -> float:
     return float(range_m)
 
 
+def avoidance_omega(e0: float, e1: float, de0: float, de1: float, u: float, v: float, w: float,
+                    lambda1_1_s: float, d_m: float) -> tuple[float, float]:
+    """eq. 10 on floats (inputs not checked): ``L_w^-1 (-lambda1 e - L_v(e) v / d - de/dt_hat)``."""
+    tr = _clamped_trig(e0, e1)
+    c0, c1 = l_v_times(*tr, u, v, w)
+    return l_w_solve(*tr, -lambda1_1_s * e0 - c0 / d_m - de0, -lambda1_1_s * e1 - c1 / d_m - de1)
+
+
 def avoidance_rates_unsaturated(e, de_dt_hat, velocity_body_m_s, params: SAAParams, range_m=None) -> np.ndarray:
     """``omega_1 = [q, r]`` of eq. 10 (our signs) before saturation; ``range_m`` replaces d_min in C_v if given."""
-    e = _finite("e", e, (2,))
-    de_dt_hat = _finite("de_dt_hat", de_dt_hat, (2,))
-    v_b = _finite("velocity_body_m_s", velocity_body_m_s, (3,))
+    e0, e1 = _finite("e", e, (2,)).tolist()
+    de0, de1 = _finite("de_dt_hat", de_dt_hat, (2,)).tolist()
+    u, v, w = _finite("velocity_body_m_s", velocity_body_m_s, (3,)).tolist()
     d = design_range_m(params, range_m)
-    l_v, l_w = _matrices_at(e)
-    c_v = l_v @ v_b / d
-    return np.linalg.solve(l_w, -params.lambda1_1_s * e - c_v - de_dt_hat)
+    return np.array(avoidance_omega(e0, e1, de0, de1, u, v, w, params.lambda1_1_s, d))
 
 
 def avoidance_rates(e, de_dt_hat, velocity_body_m_s, params: SAAParams, range_m=None) -> RateCommand:
@@ -109,25 +116,40 @@ def avoidance_rates(e, de_dt_hat, velocity_body_m_s, params: SAAParams, range_m=
     return saturate(float(omega[0]), float(omega[1]), params)
 
 
-def return_bearing(waypoint_ned_m, position_ned_m, roll_rad: float, pitch_rad: float, yaw_rad: float):
-    """``(q_d (2,), d_c_m)``: bearing of the return waypoint (eqs. 15-16, our frames) and its range."""
-    p_d = _finite("waypoint_ned_m", waypoint_ned_m, (3,))
-    p_c = _finite("position_ned_m", position_ned_m, (3,))
-    angles = _finite("attitude", [roll_rad, pitch_rad, yaw_rad], (3,))
-    p_b = rotation_body_from_ned(*angles) @ (p_d - p_c)
-    d_c = float(np.linalg.norm(p_b))
+def return_bearing_xyz(waypoint_ned_m, position_ned_m, roll_rad: float, pitch_rad: float,
+                       yaw_rad: float) -> tuple[float, float, float]:
+    """``(q_d azimuth, q_d elevation, d_c_m)`` on floats and 3-sequences (finite inputs not checked)."""
+    n0, e0, d0 = waypoint_ned_m
+    n1, e1, d1 = position_ned_m
+    x, y, z = rotate(body_from_ned_rows(roll_rad, pitch_rad, yaw_rad), n0 - n1, e0 - e1, d0 - d1)
+    d_c = math.sqrt(x * x + y * y + z * z)
     if d_c <= 0.0:
         raise ValueError("waypoint_ned_m coincides with position_ned_m; the return bearing is undefined")
-    return np.array(bearing_from_body(p_b)), d_c
+    return (*bearing_from_body_xyz(x, y, z), d_c)
+
+
+def return_bearing(waypoint_ned_m, position_ned_m, roll_rad: float, pitch_rad: float, yaw_rad: float):
+    """``(q_d (2,), d_c_m)``: bearing of the return waypoint (eqs. 15-16, our frames) and its range."""
+    p_d = _finite("waypoint_ned_m", waypoint_ned_m, (3,)).tolist()
+    p_c = _finite("position_ned_m", position_ned_m, (3,)).tolist()
+    angles = _finite("attitude", [roll_rad, pitch_rad, yaw_rad], (3,)).tolist()
+    az, el, d_c = return_bearing_xyz(p_d, p_c, *angles)
+    return np.array((az, el)), d_c
+
+
+def returning_omega(q0: float, q1: float, d_c_m: float, u: float, v: float, w: float,
+                    lambda2_1_s: float) -> tuple[float, float]:
+    """eq. 17 on floats (inputs not checked): ``L_w^-1 (-lambda2 q_d - L_v(q_d) v / d_c)``."""
+    tr = _clamped_trig(q0, q1)
+    c0, c1 = l_v_times(*tr, u, v, w)
+    return l_w_solve(*tr, -lambda2_1_s * q0 - c0 / d_c_m, -lambda2_1_s * q1 - c1 / d_c_m)
 
 
 def returning_rates(q_d, d_c_m: float, velocity_body_m_s, params: SAAParams) -> RateCommand:
     """Returning law (eq. 17): point the nose at the return waypoint; ``d_c`` is known from navigation."""
-    q_d = _finite("q_d", q_d, (2,))
-    v_b = _finite("velocity_body_m_s", velocity_body_m_s, (3,))
+    q0, q1 = _finite("q_d", q_d, (2,)).tolist()
+    u, v, w = _finite("velocity_body_m_s", velocity_body_m_s, (3,)).tolist()
     d_c = float(_finite("d_c_m", d_c_m, ()))
     if d_c <= 0.0:
         raise ValueError(f"d_c_m must be positive, got {d_c_m!r}")
-    l_v, l_w = _matrices_at(q_d)
-    omega = np.linalg.solve(l_w, -params.lambda2_1_s * q_d - l_v @ v_b / d_c)
-    return saturate(float(omega[0]), float(omega[1]), params)
+    return saturate(*returning_omega(q0, q1, d_c, u, v, w, params.lambda2_1_s), params)

@@ -44,30 +44,56 @@ Time
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+
+def body_from_ned_rows(roll_rad: float, pitch_rad: float, yaw_rad: float) -> tuple[tuple[float, float, float], ...]:
+    """The three rows of ``R_bn`` (3-2-1 Euler angles) as floats: for rotating one vector without an array."""
+    cr, sr = math.cos(roll_rad), math.sin(roll_rad)
+    cp, sp = math.cos(pitch_rad), math.sin(pitch_rad)
+    cy, sy = math.cos(yaw_rad), math.sin(yaw_rad)
+    return (
+        (cp * cy, cp * sy, -sp),
+        (sr * sp * cy - cr * sy, sr * sp * sy + cr * cy, sr * cp),
+        (cr * sp * cy + sr * sy, cr * sp * sy - sr * cy, cr * cp),
+    )
+
+
+def rotate(rows, x: float, y: float, z: float) -> tuple[float, float, float]:
+    """``R @ (x, y, z)`` for a rotation given by its rows (``body_from_ned_rows``), floats."""
+    (a, b, c), (d, e, f), (g, h, i) = rows
+    return a * x + b * y + c * z, d * x + e * y + f * z, g * x + h * y + i * z
+
+
+def rotate_transposed(rows, x: float, y: float, z: float) -> tuple[float, float, float]:
+    """``R.T @ (x, y, z)`` for a rotation given by its rows: the inverse rotation."""
+    (a, b, c), (d, e, f), (g, h, i) = rows
+    return a * x + d * y + g * z, b * x + e * y + h * z, c * x + f * y + i * z
 
 
 def rotation_body_from_ned(roll_rad: float, pitch_rad: float, yaw_rad: float) -> np.ndarray:
     """``R_bn`` for 3-2-1 Euler angles: ``v_b = R_bn @ v_n``."""
-    cr, sr = np.cos(roll_rad), np.sin(roll_rad)
-    cp, sp = np.cos(pitch_rad), np.sin(pitch_rad)
-    cy, sy = np.cos(yaw_rad), np.sin(yaw_rad)
-    return np.array(
-        [
-            [cp * cy, cp * sy, -sp],
-            [sr * sp * cy - cr * sy, sr * sp * sy + cr * cy, sr * cp],
-            [cr * sp * cy + sr * sy, cr * sp * sy - sr * cy, cr * cp],
-        ]
-    )
+    return np.array(body_from_ned_rows(roll_rad, pitch_rad, yaw_rad))
+
+
+def bearing_from_body_xyz(x: float, y: float, z: float) -> tuple[float, float]:
+    """Azimuth and elevation (rad) of the body-frame point ``(x, y, z)``, floats."""
+    return math.atan2(y, x), math.atan2(-z, math.hypot(x, y))
 
 
 def bearing_from_body(p_b: np.ndarray) -> tuple[float, float]:
     """Azimuth and elevation (rad) of a body-frame point."""
-    x, y, z = float(p_b[0]), float(p_b[1]), float(p_b[2])
-    return float(np.arctan2(y, x)), float(np.arctan2(-z, np.hypot(x, y)))
+    return bearing_from_body_xyz(float(p_b[0]), float(p_b[1]), float(p_b[2]))
+
+
+def line_of_sight_xyz(azimuth_rad: float, elevation_rad: float) -> tuple[float, float, float]:
+    """``line_of_sight_body`` as three floats."""
+    ce = math.cos(elevation_rad)
+    return ce * math.cos(azimuth_rad), ce * math.sin(azimuth_rad), -math.sin(elevation_rad)
 
 
 def line_of_sight_body(azimuth_rad: float, elevation_rad: float) -> np.ndarray:
     """Unit body-frame vector pointing along the bearing ``(azimuth, elevation)``."""
-    ce = np.cos(elevation_rad)
-    return np.array([ce * np.cos(azimuth_rad), ce * np.sin(azimuth_rad), -np.sin(elevation_rad)])
+    return np.array(line_of_sight_xyz(azimuth_rad, elevation_rad))

@@ -44,7 +44,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from saa_core.conventions import bearing_from_body, line_of_sight_body
+from saa_core.conventions import bearing_from_body_xyz, line_of_sight_xyz
 from saa_core.types import Bearing, OwnState
 
 
@@ -61,29 +61,34 @@ def _finite_scalar(name: str, value) -> float:
     return x
 
 
-def _finite_vector(name: str, value) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (3,) or not np.isfinite(arr).all():
+def _finite_vector(name: str, value) -> tuple[float, float, float]:
+    try:
+        x, y, z = (float(v) for v in value)
+    except (TypeError, ValueError):
+        x = y = z = math.nan
+    if not math.isfinite(x + y + z):  # a NaN or inf anywhere survives the sum
         raise ValueError(f"{name} must be a finite (3,) vector, got {value!r}")
-    return arr
+    return x, y, z
 
 
 def derotate_roll(bearing: Bearing | None, own: OwnState) -> tuple[Bearing | None, OwnState]:
     """The detection and own state in the level-wings frame (see the module docstring for every field)."""
     roll = _finite_scalar("own.roll_rad", own.roll_rad)
     pitch = _finite_scalar("own.pitch_rad", own.pitch_rad)
-    v_b = _finite_vector("own.velocity_body_m_s", own.velocity_body_m_s)
-    w_b = _finite_vector("own.body_rates_rad_s", own.body_rates_rad_s)
-    r_lb = rotation_level_from_body(roll)
+    vx, vy, vz = _finite_vector("own.velocity_body_m_s", own.velocity_body_m_s)
+    wx, wy, wz = _finite_vector("own.body_rates_rad_s", own.body_rates_rad_s)
+    c, s = math.cos(roll), math.sin(roll)  # R_lb = [[1, 0, 0], [0, c, -s], [0, s, c]]
     level_bearing = None
     if bearing is not None:
         az = _finite_scalar("bearing.azimuth_rad", bearing.azimuth_rad)
         el = _finite_scalar("bearing.elevation_rad", bearing.elevation_rad)
-        az_l, el_l = bearing_from_body(r_lb @ line_of_sight_body(az, el))
+        x, y, z = line_of_sight_xyz(az, el)
+        az_l, el_l = bearing_from_body_xyz(x, c * y - s * z, s * y + c * z)
         level_bearing = Bearing(t_s=bearing.t_s, azimuth_rad=az_l, elevation_rad=el_l)
-    w_l = r_lb @ w_b
-    w_l[0] = -w_l[2] * math.tan(pitch)  # p_l = p - roll_dot: the level frame does not roll
-    level_own = replace(own, roll_rad=0.0, velocity_body_m_s=r_lb @ v_b, body_rates_rad_s=w_l)
+    r_l = s * wy + c * wz
+    w_l = np.array((-r_l * math.tan(pitch), c * wy - s * wz, r_l))  # p_l = p - roll_dot: the level frame does not roll
+    level_own = replace(own, roll_rad=0.0, velocity_body_m_s=np.array((vx, c * vy - s * vz, s * vy + c * vz)),
+                        body_rates_rad_s=w_l)
     return level_bearing, level_own
 
 
@@ -101,5 +106,6 @@ class LevelFrameView:
         self.roll_rad = 0.0
 
     def in_view(self, azimuth_rad: float, elevation_rad: float) -> bool:
-        los_b = rotation_level_from_body(self.roll_rad).T @ line_of_sight_body(azimuth_rad, elevation_rad)
-        return bool(self.camera.in_view(*bearing_from_body(los_b)))
+        c, s = math.cos(self.roll_rad), math.sin(self.roll_rad)
+        x, y, z = line_of_sight_xyz(azimuth_rad, elevation_rad)
+        return bool(self.camera.in_view(*bearing_from_body_xyz(x, c * y + s * z, -s * y + c * z)))

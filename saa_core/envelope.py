@@ -98,7 +98,11 @@ def _nearest_on_ellipse_first_quadrant(a: float, b: float, y0: float, y1: float)
 
 @dataclass(frozen=True, eq=False)
 class EnvelopeShape:
-    """One snapshot of ``L``: circle ``O`` and, if ``ellipse_active``, the forward half-ellipse ``S``."""
+    """One snapshot of ``L``: circle ``O`` and, if ``ellipse_active``, the forward half-ellipse ``S``.
+
+    The local axes, ``a`` and the centre as floats are derived once, at construction; the per-frame queries
+    (``contains_xy``, ``nearest_boundary_xy``) work on floats.
+    """
 
     centre_rad: np.ndarray  # (2,) the intruder bearing q = [azimuth, elevation]
     radius_rad: float  # r, also the semi-minor axis b of S
@@ -112,13 +116,36 @@ class EnvelopeShape:
         object.__setattr__(self, "radius_rad", _positive("radius_rad", self.radius_rad))
         object.__setattr__(self, "alpha_s", _positive("alpha_s", self.alpha_s, allow_zero=True))
         object.__setattr__(self, "ellipse_active", bool(self.ellipse_active))
+        q0, q1 = self.centre_rad.tolist()
+        d0, d1 = self.q_dot_rad_s.tolist()
+        self._derive(q0, q1, d0, d1, math.hypot(d0, d1))
+
+    @classmethod
+    def _checked(cls, q0: float, q1: float, radius_rad: float, d0: float, d1: float, alpha_s: float,
+                 ellipse_active: bool, speed_rad_s: float) -> EnvelopeShape:
+        """The shape from values ``DynamicEnvelope`` has already validated (no copies, no checks)."""
+        shape = object.__new__(cls)
+        centre, q_dot = np.array((q0, q1)), np.array((d0, d1))
+        centre.flags.writeable = q_dot.flags.writeable = False
+        for name, value in (("centre_rad", centre), ("radius_rad", radius_rad), ("q_dot_rad_s", q_dot),
+                            ("alpha_s", alpha_s), ("ellipse_active", ellipse_active)):
+            object.__setattr__(shape, name, value)
+        shape._derive(q0, q1, d0, d1, speed_rad_s)
+        return shape
+
+    def _derive(self, q0: float, q1: float, d0: float, d1: float, speed_rad_s: float) -> None:
+        # By angle rather than q_dot / |q_dot|, which is not a unit vector when |q_dot| is denormal.
+        heading = math.atan2(d1, d0)
+        r = self.radius_rad
+        a = r * (1.0 + self.alpha_s * speed_rad_s) if self.ellipse_active else r
+        for name, value in (("_q0", q0), ("_q1", q1), ("_cos", math.cos(heading)), ("_sin", math.sin(heading)),
+                            ("_a", a)):
+            object.__setattr__(self, name, value)
 
     @property
     def semi_major_rad(self) -> float:
         """``a`` of S; equals ``r`` when S is inactive (then S adds nothing to O)."""
-        if not self.ellipse_active:
-            return self.radius_rad
-        return self.radius_rad * (1.0 + self.alpha_s * float(np.hypot(*self.q_dot_rad_s)))
+        return self._a
 
     @property
     def semi_minor_rad(self) -> float:
@@ -127,65 +154,73 @@ class EnvelopeShape:
     @property
     def has_ellipse(self) -> bool:
         """True when S reaches beyond O (active, moving, positive look-ahead)."""
-        return self.semi_major_rad > self.radius_rad
+        return self._a > self.radius_rad
 
     @property
     def axes(self) -> np.ndarray:
         """Rows: unit vector along ``q_dot`` (or +azimuth if ``q_dot`` is zero), and its left-hand perpendicular."""
-        # By angle rather than q_dot / |q_dot|, which is not a unit vector when |q_dot| is denormal.
-        heading = math.atan2(self.q_dot_rad_s[1], self.q_dot_rad_s[0])
-        c, s = math.cos(heading), math.sin(heading)
+        c, s = self._cos, self._sin
         return np.array([[c, s], [-s, c]])
 
-    def _to_local(self, point) -> np.ndarray:
-        return self.axes @ (_vector2("point", point) - self.centre_rad)
+    def _local(self, x: float, y: float) -> tuple[float, float]:
+        dx, dy = x - self._q0, y - self._q1
+        c, s = self._cos, self._sin
+        return c * dx + s * dy, -s * dx + c * dy
 
-    def _from_local(self, local: np.ndarray) -> np.ndarray:
-        return self.centre_rad + self.axes.T @ local
+    def contains_xy(self, x: float, y: float) -> bool:
+        """Membership of ``L`` (closed set) of the point ``(x, y)``, floats (not checked)."""
+        s, t = self._local(x, y)
+        r, a = self.radius_rad, self._a
+        if s * s + t * t <= r * r:
+            return True
+        return a > r and s >= 0.0 and (s / a) ** 2 + (t / r) ** 2 <= 1.0
 
     def contains(self, point) -> bool:
         """Membership of ``L`` (closed set)."""
-        s, t = self._to_local(point)
-        r, a = self.radius_rad, self.semi_major_rad
-        if s * s + t * t <= r * r:
-            return True
-        return bool(self.has_ellipse and s >= 0.0 and (s / a) ** 2 + (t / r) ** 2 <= 1.0)
+        x, y = _vector2("point", point).tolist()
+        return self.contains_xy(x, y)
 
-    def _nearest_local(self, s: float, t: float) -> np.ndarray:
-        r, a = self.radius_rad, self.semi_major_rad
+    def _nearest_local(self, s: float, t: float) -> tuple[float, float]:
+        r, a = self.radius_rad, self._a
         side = 1.0 if t >= 0.0 else -1.0
         rho = math.hypot(s, t)
         # Rear semicircle (the whole circle when S is absent).
         # Radial projection by angle: dividing by rho loses all precision when rho is denormal.
         angle = math.atan2(t, s) if rho > 0.0 else math.pi
-        radial = r * np.array([math.cos(angle), math.sin(angle)])
-        if not self.has_ellipse:
+        radial = (r * math.cos(angle), r * math.sin(angle))
+        if not a > r:
             return radial
         if rho == 0.0 or s <= 0.0:
             rear = radial  # from q itself every nearest candidate is at distance r; the rear one is as good
         else:
-            rear = np.array([0.0, side * r])
+            rear = (0.0, side * r)
         # Forward half-ellipse arc.
         if s >= 0.0:
             x0, x1 = _nearest_on_ellipse_first_quadrant(a, r, s, abs(t))
-            forward = np.array([x0, side * x1])
+            forward = (x0, side * x1)
         else:
-            forward = np.array([0.0, side * r])
-        query = np.array([s, t])
-        if np.linalg.norm(forward - query) < np.linalg.norm(rear - query):
+            forward = (0.0, side * r)
+        if math.hypot(forward[0] - s, forward[1] - t) < math.hypot(rear[0] - s, rear[1] - t):
             return forward
         return rear
 
+    def nearest_boundary_xy(self, x: float, y: float) -> tuple[float, float]:
+        """``nearest_boundary_point`` of the point ``(x, y)``, floats in and out (not checked)."""
+        s, t = self._nearest_local(*self._local(x, y))
+        c, sn = self._cos, self._sin
+        return self._q0 + c * s - sn * t, self._q1 + sn * s + c * t
+
     def nearest_boundary_point(self, point=(0.0, 0.0)) -> np.ndarray:
         """The point of the boundary of ``L`` nearest to ``point`` (default: the forward direction, giving q_n)."""
-        s, t = self._to_local(point)
-        return self._from_local(self._nearest_local(float(s), float(t)))
+        x, y = _vector2("point", point).tolist()
+        return np.array(self.nearest_boundary_xy(x, y))
 
     def signed_distance(self, point=(0.0, 0.0)) -> float:
         """Distance from ``point`` to the boundary of ``L``, negative inside."""
-        p = _vector2("point", point)
-        distance = float(np.linalg.norm(self.nearest_boundary_point(p) - p))
-        return -distance if self.contains(p) else distance
+        x, y = _vector2("point", point).tolist()
+        nx, ny = self.nearest_boundary_xy(x, y)
+        distance = math.hypot(nx - x, ny - y)
+        return -distance if self.contains_xy(x, y) else distance
 
     def boundary_polyline(self, n: int = 200) -> np.ndarray:
         """``(n, 2)`` closed polyline (last point = first) along the boundary, for plotting."""
@@ -217,16 +252,18 @@ class DynamicEnvelope:
 
     def update(self, q, q_dot) -> EnvelopeShape:
         """One SAA step with the intruder bearing ``q`` (rad) and its rate ``q_dot`` (rad/s)."""
-        q_rad = _vector2("q", q)
-        q_dot_rad_s = _vector2("q_dot", q_dot)
+        q0, q1 = _vector2("q", q).tolist()
+        d0, d1 = _vector2("q_dot", q_dot).tolist()
+        return self.update_xy(q0, q1, d0, d1)
+
+    def update_xy(self, q0: float, q1: float, d0: float, d1: float) -> EnvelopeShape:
+        """``update`` with the bearing and its rate as floats; they must be finite (checked by one sum)."""
+        if not math.isfinite(q0 + q1 + d0 + d1):
+            raise ValueError(f"q and q_dot must be finite, got {(q0, q1)!r} and {(d0, d1)!r}")
         radius_rad = self.r0_rad if self._shape is None else self._shape.radius_rad + self.eps0_rad
-        self._shape = EnvelopeShape(
-            centre_rad=q_rad,
-            radius_rad=radius_rad,
-            q_dot_rad_s=q_dot_rad_s,
-            alpha_s=self.alpha_s,
-            ellipse_active=bool(np.hypot(*q_dot_rad_s) > self.eps1_rad_s),
-        )
+        speed = math.hypot(d0, d1)
+        self._shape = EnvelopeShape._checked(q0, q1, radius_rad, d0, d1, self.alpha_s, speed > self.eps1_rad_s,
+                                             speed)
         self._updates += 1
         return self._shape
 

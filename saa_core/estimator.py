@@ -25,19 +25,42 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from filterpy.kalman import KalmanFilter
+from filterpy.kalman import predict as kf_predict
+from filterpy.kalman import update as kf_update
 
 from saa_core.controllers import design_range_m
-from saa_core.kinematics import interaction_matrices
+from saa_core.kinematics import l_v_times, l_w_times, trig
 from saa_core.params import SAAParams
 from saa_core.types import Bearing, OwnState
 
 _H = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
+_H.flags.writeable = False
 _MAX_ABS_ELEVATION_RAD = math.radians(89.0)  # keeps L_w finite if a prediction drifts towards the zenith
+# Frame intervals t_k - t_{k-1} of k * dt frame times take about a dozen distinct values (the last bits differ);
+# the transition matrices are kept per exact interval, and the cache is bounded for irregular callers.
+_MAX_CACHED_STEPS = 64
 
 
 def _wrap(angle_rad: float) -> float:
     return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _clip_elevation(el_rad: float) -> float:
+    return min(max(el_rad, -_MAX_ABS_ELEVATION_RAD), _MAX_ABS_ELEVATION_RAD)
+
+
+def transition_matrices(dt_s: float, accel_sigma_rad_s2: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(F, B, Q)`` of the filter over ``dt_s``: constant ``u``, input ``L_w omega`` integrated into ``q``, and
+    discrete white-noise acceleration on ``u`` per axis, ``[[dt^4/4, dt^3/2], [dt^3/2, dt^2]] sigma^2``."""
+    f = np.eye(4)
+    f[0, 2] = f[1, 3] = dt_s
+    b = np.vstack([np.eye(2) * dt_s, np.zeros((2, 2))])
+    s2 = accel_sigma_rad_s2**2
+    q_pp, q_pv, q_vv = dt_s**4 / 4.0 * s2, dt_s**3 / 2.0 * s2, dt_s**2 * s2
+    q = np.array([[q_pp, 0.0, q_pv, 0.0], [0.0, q_pp, 0.0, q_pv], [q_pv, 0.0, q_vv, 0.0], [0.0, q_pv, 0.0, q_vv]])
+    for m in (f, b, q):
+        m.flags.writeable = False
+    return f, b, q
 
 
 @dataclass(frozen=True)
@@ -53,15 +76,26 @@ class BearingEstimate:
 
 
 class BearingEstimator:
-    """One intruder track. ``in_view(az, el) -> bool`` (e.g. ``PinholeCamera.in_view``) rejects impossible inputs."""
+    """One intruder track. ``in_view(az, el) -> bool`` (e.g. ``PinholeCamera.in_view``) rejects impossible inputs.
+
+    The filter is filterpy's (``filterpy.kalman.predict`` and ``update``, the functional forms of ``KalmanFilter``'s
+    methods, with the same arithmetic and none of the object's per-call copies); ``F``, ``B``, ``Q`` are built once
+    per frame interval.
+    """
 
     def __init__(self, params: SAAParams, in_view=None) -> None:
         self.params = params
         self.in_view = in_view
+        self._r = np.eye(2) * params.bearing_sigma_rad**2
+        self._r.flags.writeable = False
+        self._p0 = np.diag([params.bearing_sigma_rad**2] * 2 + [params.initial_rate_sigma_rad_s**2] * 2)
+        self._p0.flags.writeable = False
+        self._steps: dict[float, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.reset()
 
     def reset(self) -> None:
-        self._kf: KalmanFilter | None = None
+        self._x: np.ndarray | None = None  # [az, el, u_az, u_el]
+        self._p: np.ndarray | None = None
         self._t_s = math.nan
         self.consecutive_misses = 0
         self.n_dropped = 0
@@ -69,7 +103,7 @@ class BearingEstimator:
 
     @property
     def tracking(self) -> bool:
-        return self._kf is not None
+        return self._x is not None
 
     def _valid(self, bearing: Bearing) -> bool:
         az, el = bearing.azimuth_rad, bearing.elevation_rad
@@ -78,30 +112,25 @@ class BearingEstimator:
         return self.in_view is None or bool(self.in_view(az, el))
 
     def _start(self, t_s: float, bearing: Bearing) -> None:
-        p = self.params
-        kf = KalmanFilter(dim_x=4, dim_z=2)
-        kf.x = np.array([bearing.azimuth_rad, bearing.elevation_rad, 0.0, 0.0])
-        kf.P = np.diag([p.bearing_sigma_rad**2] * 2 + [p.initial_rate_sigma_rad_s**2] * 2)
-        kf.H = _H.copy()
-        kf.R = np.eye(2) * p.bearing_sigma_rad**2
-        self._kf = kf
+        self._x = np.array([bearing.azimuth_rad, bearing.elevation_rad, 0.0, 0.0])
+        self._p = self._p0.copy()
         self._t_s = t_s
 
-    def _predict(self, dt_s: float, omega_rad_s: np.ndarray) -> None:
-        kf = self._kf
-        az, el = float(kf.x[0]), float(np.clip(kf.x[1], -_MAX_ABS_ELEVATION_RAD, _MAX_ABS_ELEVATION_RAD))
-        _, l_w = interaction_matrices(az, el)
-        kf.F = np.eye(4)
-        kf.F[0, 2] = kf.F[1, 3] = dt_s
-        kf.B = np.vstack([np.eye(2) * dt_s, np.zeros((2, 2))])
-        # Discrete white-noise acceleration on u, per axis: [[dt^4/4, dt^3/2], [dt^3/2, dt^2]] sigma^2.
-        s2 = self.params.bearing_accel_sigma_rad_s2**2
-        q_pp, q_pv, q_vv = dt_s**4 / 4.0 * s2, dt_s**3 / 2.0 * s2, dt_s**2 * s2
-        kf.Q = np.array(
-            [[q_pp, 0.0, q_pv, 0.0], [0.0, q_pp, 0.0, q_pv], [q_pv, 0.0, q_vv, 0.0], [0.0, q_pv, 0.0, q_vv]]
-        )
-        kf.predict(u=l_w @ omega_rad_s)
-        kf.x[0] = _wrap(float(kf.x[0]))
+    def _matrices(self, dt_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        fbq = self._steps.get(dt_s)
+        if fbq is None:
+            if len(self._steps) >= _MAX_CACHED_STEPS:
+                self._steps.clear()
+            fbq = self._steps[dt_s] = transition_matrices(dt_s, self.params.bearing_accel_sigma_rad_s2)
+        return fbq
+
+    def _predict(self, dt_s: float, q_rate: float, r_rate: float) -> None:
+        x = self._x
+        f, b, q = self._matrices(dt_s)
+        u = l_w_times(*trig(float(x[0]), _clip_elevation(float(x[1]))), q_rate, r_rate)
+        x, self._p = kf_predict(x, self._p, F=f, Q=q, u=np.array(u), B=b)
+        x[0] = _wrap(float(x[0]))
+        self._x = x
 
     def step(
         self, t_s: float, bearing: Bearing | None, own: OwnState, range_m: float | None = None
@@ -114,52 +143,56 @@ class BearingEstimator:
         if not math.isfinite(t_s):
             raise ValueError(f"t_s must be finite, got {t_s!r}")
         d_m = design_range_m(self.params, range_m)
-        omega = np.asarray(own.body_rates_rad_s, dtype=float)[1:3]
-        v_b = np.asarray(own.velocity_body_m_s, dtype=float)
-        if not (np.isfinite(omega).all() and np.isfinite(v_b).all()):
+        _, q_rate, r_rate = own.body_rates_rad_s
+        u, v, w = own.velocity_body_m_s
+        q_rate, r_rate, u, v, w = float(q_rate), float(r_rate), float(u), float(v), float(w)
+        if not math.isfinite(q_rate + r_rate + u + v + w):  # a NaN or inf anywhere survives the sum
             raise ValueError("own.body_rates_rad_s and own.velocity_body_m_s must be finite")
+        motion = (q_rate, r_rate, u, v, w)
         valid = bearing is not None and self._valid(bearing)
         if bearing is not None and not valid:
             self.n_dropped += 1
-        if self._kf is None:
+        if self._x is None:
             if not valid:
                 return None
             self._start(t_s, bearing)
-            return self._estimate(t_s, updated=True, omega=omega, v_b=v_b, d_m=d_m)
+            return self._estimate(t_s, True, motion, d_m)
         dt = t_s - self._t_s
         if dt < 0.0:
             raise ValueError(f"t_s must not go backwards (last {self._t_s}, got {t_s})")
         if dt > 0.0:
-            self._predict(dt, omega)
+            self._predict(dt, q_rate, r_rate)
         self._t_s = t_s
         updated = False
         if valid:
-            kf = self._kf
-            z = np.array([bearing.azimuth_rad, bearing.elevation_rad])
-            innovation = z - _H @ kf.x
-            innovation[0] = _wrap(float(innovation[0]))
-            s = _H @ kf.P @ _H.T + kf.R
-            d2 = float(innovation @ np.linalg.solve(s, innovation))
+            x, p = self._x, self._p
+            x0, x1 = float(x[0]), float(x[1])
+            y0 = _wrap(bearing.azimuth_rad - x0)
+            y1 = bearing.elevation_rad - x1
+            # Squared Mahalanobis distance with S = H P H^T + R, the 2x2 inverse written out.
+            r = self._r[0, 0]
+            s00, s01, s11 = float(p[0, 0]) + r, float(p[0, 1]), float(p[1, 1]) + r
+            d2 = (s11 * y0 * y0 - 2.0 * s01 * y0 * y1 + s00 * y1 * y1) / (s00 * s11 - s01 * s01)
             if d2 <= self.params.gate_chi2:
                 # Hand filterpy the wrapped measurement so its own residual z - Hx equals ours.
-                kf.update(_H @ kf.x + innovation)
+                self._x, self._p = kf_update(x, p, np.array([x0 + y0, x1 + y1]), self._r, _H)
                 updated = True
             else:
                 self.n_gated += 1
         self.consecutive_misses = 0 if updated else self.consecutive_misses + 1
-        return self._estimate(t_s, updated=updated, omega=omega, v_b=v_b, d_m=d_m)
+        return self._estimate(t_s, updated, motion, d_m)
 
-    def _estimate(self, t_s: float, updated: bool, omega: np.ndarray, v_b: np.ndarray, d_m: float) -> BearingEstimate:
-        x = self._kf.x
-        q = np.array([float(x[0]), float(x[1])])
-        el = float(np.clip(q[1], -_MAX_ABS_ELEVATION_RAD, _MAX_ABS_ELEVATION_RAD))
-        l_v, l_w = interaction_matrices(float(q[0]), el)
-        u = np.array([float(x[2]), float(x[3])])
+    def _estimate(self, t_s: float, updated: bool, motion: tuple[float, ...], d_m: float) -> BearingEstimate:
+        q_rate, r_rate, u, v, w = motion
+        az, el, u_az, u_el = self._x.tolist()
+        ca, sa, ce, se = trig(az, _clip_elevation(el))
+        w0, w1 = l_w_times(ca, sa, ce, se, q_rate, r_rate)
+        v0, v1 = l_v_times(ca, sa, ce, se, u, v, w)
         return BearingEstimate(
             t_s=t_s,
-            q=q,
-            q_dot=u + l_w @ omega,
-            de_dt=u - l_v @ v_b / d_m,
+            q=np.array((az, el)),
+            q_dot=np.array((u_az + w0, u_el + w1)),
+            de_dt=np.array((u_az - v0 / d_m, u_el - v1 / d_m)),
             updated=updated,
             consecutive_misses=self.consecutive_misses,
             n_dropped=self.n_dropped,

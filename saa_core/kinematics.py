@@ -52,3 +52,28 @@ def interaction_matrices(azimuth_rad: float, elevation_rad: float) -> tuple[np.n
         ]
     )
     return l_v, l_w
+
+
+# Scalar forms of the same products, for the per-frame laws: on 2- and 3-vectors the arithmetic costs less than
+# building the matrices (numpy's small matmuls and math's trig may differ from these in the last bits).
+
+
+def trig(azimuth_rad: float, elevation_rad: float) -> tuple[float, float, float, float]:
+    """``(cos az, sin az, cos el, sin el)``, the four numbers both matrices are made of (inputs not checked)."""
+    return math.cos(azimuth_rad), math.sin(azimuth_rad), math.cos(elevation_rad), math.sin(elevation_rad)
+
+
+def l_v_times(ca: float, sa: float, ce: float, se: float, u: float, v: float, w: float) -> tuple[float, float]:
+    """``L_v @ [u, v, w]`` from ``trig``."""
+    return sa / ce * u - ca / ce * v, se * ca * u + se * sa * v + ce * w
+
+
+def l_w_times(ca: float, sa: float, ce: float, se: float, q_rate: float, r_rate: float) -> tuple[float, float]:
+    """``L_w @ [q, r]`` from ``trig``."""
+    return -sa * se / ce * q_rate - r_rate, -ca * q_rate
+
+
+def l_w_solve(ca: float, sa: float, ce: float, se: float, b0: float, b1: float) -> tuple[float, float]:
+    """``[q, r]`` with ``L_w @ [q, r] = [b0, b1]`` (``det L_w = -cos az``, which the caller keeps away from 0)."""
+    q_rate = -b1 / ca
+    return q_rate, -sa * se / ce * q_rate - b0

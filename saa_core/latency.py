@@ -15,9 +15,13 @@ from __future__ import annotations
 
 from collections import deque
 
-import numpy as np
-
-from saa_core.conventions import bearing_from_body, line_of_sight_body, rotation_body_from_ned
+from saa_core.conventions import (
+    bearing_from_body_xyz,
+    body_from_ned_rows,
+    line_of_sight_xyz,
+    rotate,
+    rotate_transposed,
+)
 from saa_core.types import Bearing, OwnState
 
 _TIME_MATCH_S = 1e-6  # capture times are frame times: match them to the stored attitude exactly
@@ -30,20 +34,19 @@ class AttitudeHistory:
         if not horizon_s > 0.0:
             raise ValueError(f"horizon_s must be positive, got {horizon_s!r}")
         self.horizon_s = float(horizon_s)
-        self._frames: deque[tuple[float, np.ndarray]] = deque()
+        self._frames: deque[tuple[float, float, float, float]] = deque()  # (t_s, roll, pitch, yaw)
 
-    def push(self, own: OwnState) -> np.ndarray:
-        """Record this frame's attitude; returns its ``R_bn``."""
-        r_bn = rotation_body_from_ned(own.roll_rad, own.pitch_rad, own.yaw_rad)
-        self._frames.append((own.t_s, r_bn))
+    def push(self, own: OwnState) -> None:
+        """Record this frame's attitude (the rotation is built only if a late detection needs it)."""
+        self._frames.append((own.t_s, own.roll_rad, own.pitch_rad, own.yaw_rad))
         while self._frames and self._frames[0][0] < own.t_s - self.horizon_s - _TIME_MATCH_S:
             self._frames.popleft()
-        return r_bn
 
-    def _at(self, t_s: float) -> np.ndarray | None:
-        for t, r_bn in reversed(self._frames):
+    def _at(self, t_s: float) -> tuple[float, float, float] | None:
+        """Euler angles stored for ``t_s``, or None."""
+        for t, roll, pitch, yaw in reversed(self._frames):
             if abs(t - t_s) <= _TIME_MATCH_S:
-                return r_bn
+                return roll, pitch, yaw
             if t < t_s:
                 break
         return None
@@ -51,14 +54,16 @@ class AttitudeHistory:
     def to_now(self, bearing: Bearing | None, own: OwnState) -> Bearing | None:
         """Push ``own`` and return ``bearing`` as seen from the current body frame (unchanged if it is current,
         missing, or older than the history)."""
-        r_now = self.push(own)
+        self.push(own)
         if bearing is None or bearing.t_s >= own.t_s - _TIME_MATCH_S:
             return bearing
-        r_then = self._at(bearing.t_s)
-        if r_then is None:
+        then = self._at(bearing.t_s)
+        if then is None:
             return bearing
-        los_now = r_now @ (r_then.T @ line_of_sight_body(bearing.azimuth_rad, bearing.elevation_rad))
-        azimuth, elevation = bearing_from_body(los_now)
+        los_n = rotate_transposed(body_from_ned_rows(*then), *line_of_sight_xyz(bearing.azimuth_rad,
+                                                                                bearing.elevation_rad))
+        los_now = rotate(body_from_ned_rows(own.roll_rad, own.pitch_rad, own.yaw_rad), *los_n)
+        azimuth, elevation = bearing_from_body_xyz(*los_now)
         return Bearing(t_s=own.t_s, azimuth_rad=azimuth, elevation_rad=elevation)
 
     def clear(self) -> None:

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from saa_core.camera import PinholeCamera
-from saa_core.controllers import avoidance_rates, design_range_m, return_bearing, returning_rates
+from saa_core.controllers import avoidance_omega, design_range_m, return_bearing_xyz, returning_omega, saturate
 from saa_core.envelope import DynamicEnvelope
 from saa_core.estimator import BearingEstimate, BearingEstimator
 from saa_core.latency import AttitudeHistory
@@ -40,7 +40,6 @@ from saa_core.types import Bearing, OwnState
 
 _NAN2 = np.full(2, np.nan)
 _NAN2.flags.writeable = False
-_FORWARD = np.zeros(2)
 # The radius is a running sum of eps0 steps; without this slack 0.1 + 25 * 0.01 = 0.35000000000000003 would count
 # as "r > r_th = 0.35" one frame early.
 _RADIUS_SLACK_RAD = 1e-9
@@ -80,11 +79,15 @@ class Command:
     n_gated: int  # detections rejected by the Mahalanobis gate since the supervisor was created
 
 
-def _finite_vector(name: str, value, n: int) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (n,) or not np.isfinite(arr).all():
+def _finite_vector(name: str, value, n: int) -> tuple[float, ...]:
+    """``value`` as ``n`` floats; a ValueError naming ``name`` if it has another length or a non-finite entry."""
+    try:
+        values = tuple(map(float, value))
+    except (TypeError, ValueError):
+        values = ()
+    if len(values) != n or not math.isfinite(sum(values)):  # a NaN or inf anywhere survives the sum
         raise ValueError(f"{name} must be a finite ({n},) vector, got {value!r}")
-    return arr
+    return values
 
 
 class IntruderTrack:
@@ -115,7 +118,7 @@ class IntruderTrack:
         if est is None:
             return None, False
         lost = est.consecutive_misses > self.params.max_missed_frames
-        out_of_view = not est.updated and not bool(self.camera.in_view(float(est.q[0]), float(est.q[1])))
+        out_of_view = not est.updated and not self.camera.in_view(*est.q.tolist())
         return est, lost or out_of_view
 
     def drop(self) -> None:
@@ -153,8 +156,10 @@ class IntruderTrack:
         return Command(t_s=t_s, mode=mode, **values)
 
 
-def validate_step_inputs(t_s: float, waypoint_ned_m, range_m: float | None, params: SAAParams) -> np.ndarray:
-    """The checks every ``step`` makes before touching its state; returns the waypoint as a (3,) array."""
+def validate_step_inputs(
+    t_s: float, waypoint_ned_m, range_m: float | None, params: SAAParams
+) -> tuple[float, float, float]:
+    """The checks every ``step`` makes before touching its state; returns the waypoint as three floats."""
     if not math.isfinite(t_s):
         raise ValueError(f"t_s must be finite, got {t_s!r}")
     waypoint = _finite_vector("waypoint_ned_m", waypoint_ned_m, 3)
@@ -202,11 +207,12 @@ class Supervisor:
             self._mode = Mode.DONE
             return cmd
 
-        shape = self._envelope.update(est.q, est.q_dot)
-        q_n = shape.nearest_boundary_point(_FORWARD)
-        e = q_n - _FORWARD
-        inside = shape.contains(_FORWARD)
-        depth = float(np.hypot(*e))
+        q0, q1 = est.q.tolist()
+        d0, d1 = est.q_dot.tolist()
+        shape = self._envelope.update_xy(q0, q1, d0, d1)
+        n0, n1 = shape.nearest_boundary_xy(0.0, 0.0)  # q_n; e = q_n - s*, s* = the forward direction [0, 0]
+        inside = shape.contains_xy(0.0, 0.0)
+        depth = math.hypot(n0, n1)
         tol = self.params.return_tolerance_rad
         mode = Mode.MONITOR if self._mode is Mode.IDLE else self._mode
         if mode is Mode.MONITOR and inside and shape.radius_rad > self.params.r_th_rad + _RADIUS_SLACK_RAD:
@@ -217,9 +223,11 @@ class Supervisor:
             mode = Mode.AVOID
         self._mode = mode
 
-        de_dt_hat = est.de_dt.copy()
-        if self.params.compensate_envelope_growth:
-            de_dt_hat += (q_n - shape.centre_rad) * self.params.eps0_rad * self.params.saa_rate_hz / shape.radius_rad
+        p = self.params
+        h0, h1 = est.de_dt.tolist()
+        if p.compensate_envelope_growth:
+            h0 += (n0 - q0) * p.eps0_rad * p.saa_rate_hz / shape.radius_rad
+            h1 += (n1 - q1) * p.eps0_rad * p.saa_rate_hz / shape.radius_rad
         telemetry = dict(
             radius_rad=shape.radius_rad,
             a_rad=shape.semi_major_rad,
@@ -227,18 +235,20 @@ class Supervisor:
             ellipse_active=shape.ellipse_active,
             q=est.q,
             q_dot=est.q_dot,
-            q_n=q_n,
-            e=e,
-            de_dt_hat=de_dt_hat,
+            q_n=np.array((n0, n1)),
+            e=np.array((n0, n1)),
+            de_dt_hat=np.array((h0, h1)),
             forward_in_envelope=inside,
         )
-        if mode is Mode.AVOID:
-            rates = avoidance_rates(e, de_dt_hat, own.velocity_body_m_s, self.params, range_m)
-            telemetry["q_d"] = _NAN2
-        elif mode is Mode.RETURN:
-            q_d, d_c = return_bearing(waypoint, own.position_ned_m, own.roll_rad, own.pitch_rad, own.yaw_rad)
-            rates = returning_rates(q_d, d_c, own.velocity_body_m_s, self.params)
-            telemetry["q_d"] = q_d
-        else:
+        if mode is Mode.MONITOR:
             return self._command(t_s, mode, **telemetry)
-        return self._track.flying(t_s, mode, rates, **telemetry)
+        u, v, w = np.asarray(own.velocity_body_m_s, dtype=float).tolist()  # finite: the estimator checked
+        if mode is Mode.AVOID:
+            omega = avoidance_omega(n0, n1, h0, h1, u, v, w, p.lambda1_1_s, design_range_m(p, range_m))
+        else:
+            position = _finite_vector("own.position_ned_m", own.position_ned_m, 3)
+            attitude = _finite_vector("own attitude (roll, pitch, yaw)", (own.roll_rad, own.pitch_rad, own.yaw_rad), 3)
+            az, el, d_c = return_bearing_xyz(waypoint, position, *attitude)
+            omega = returning_omega(az, el, d_c, u, v, w, p.lambda2_1_s)
+            telemetry["q_d"] = np.array((az, el))
+        return self._track.flying(t_s, mode, saturate(*omega, p), **telemetry)
