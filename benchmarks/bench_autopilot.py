@@ -35,6 +35,7 @@ def model_variants(tmp: Path) -> Path:
     line = '<system file="rate_autopilot"/>'
     if line not in text:
         raise SystemExit(f"host_uav.xml has no {line!r}; nothing to compare")
+    text = text.replace('<system file="line_guidance"/>', "")  # guidance is not what this measures
     for name, xml in (("host_uav_bare", text.replace(line, "")), ("host_uav_ap120", text)):
         dst = tmp / name
         dst.mkdir()

@@ -213,6 +213,10 @@
        so its outputs reach the surface mapping below in the same frame. File resolved from
        this aircraft's Systems/ folder. -->
   <system file="rate_autopilot"/>
+  <!-- Straight-line guidance (the planned path, an intruder's line) writes the autopilot's rate commands. Loaded
+       after the autopilot: a command it computes from the state after step n reaches the autopilot in step n + 1,
+       as a command Python writes between two steps does. -->
+  <system file="line_guidance"/>
 
   <flight_control name="host_uav_fcs">
     <!-- As in JSBSim's c172p: surface = command + trim command. JSBSim's trimmer (do_simple_trim)

@@ -30,6 +30,8 @@ from study.errors import AircraftDiverged, SAAStudyError
 from study.world import properties as P
 from study.world.autopilot import Line, LineHold, RateAutopilot, TurnMode, make_line_hold
 from study.world.geodesy import GeodeticOrigin, LocalFrame
+from study.world.guidance import PathFollower, StraightPath
+from study.world.line_guidance import GUIDANCE_STEPS, LineGuidance, has_line_guidance
 from study.world.state import AircraftState
 from study.world.vehicle import AircraftInit
 
@@ -143,8 +145,13 @@ class JSBSimAircraft:
         has_autopilot = P.has_all(self.fdm, (P.AP_ENABLED,))  # a model with the system must have all of it
         if has_autopilot:
             P.verify(self.fdm, P.AUTOPILOT, model)
-        self.io = P.PropertyIO(self.fdm, P.CORE + (P.AUTOPILOT if has_autopilot else ()))
+        # The in-JSBSim line guidance runs every GUIDANCE_STEPS steps: 10 Hz, the Python law's rate, at 120 Hz only.
+        has_guidance = (has_autopilot and has_line_guidance(self.fdm)
+                        and round(self.rate_hz / HOLD_RATE_HZ) == GUIDANCE_STEPS)  # fmt: skip
+        groups = P.CORE + (P.AUTOPILOT if has_autopilot else ()) + (P.GUIDANCE if has_guidance else ())
+        self.io = P.PropertyIO(self.fdm, groups)
         self.autopilot = RateAutopilot(self.io) if has_autopilot else None
+        self.guidance = LineGuidance(self.io, self.frame) if has_guidance else None
         self._read_sample = self.io.reader(_SAMPLE_PROPS)
         self.reset_time_s = math.nan
         self.trim: TrimPoint | None = None
@@ -228,6 +235,8 @@ class JSBSimAircraft:
                 trim=self.trim,
             )
         self._hold = None
+        if self.guidance is not None:
+            self.guidance.set_enabled(False, force=True)
         self._stall_s = 0.0
         self._steps = 0
         self._last_check_s = 0.0
@@ -265,7 +274,40 @@ class JSBSimAircraft:
         ``command_rates`` is called."""
         speed = airspeed_m_s if airspeed_m_s is not None else (self.trim.airspeed_m_s if self.trim else 0.0)
         point = self.state().position_ned_m if through_ned_m is None else np.asarray(through_ned_m, dtype=float)
-        self._hold = make_line_hold(self, Line(point.copy(), heading_rad, altitude_m, speed, flight_path_rad))
+        line = Line(point.copy(), heading_rad, altitude_m, speed, flight_path_rad)
+        if self.guidance is None or self._steps % GUIDANCE_STEPS:
+            self._hold = make_line_hold(self, line)
+            return
+        # The RateLineHold law, flown by the XML system: written here for the first 0.1 s, then in JSBSim.
+        follower = PathFollower(StraightPath((point[0], point[1], -altitude_m), heading_rad, flight_path_rad))
+        self.autopilot.set_airspeed_hold(True, speed)
+        self._hold = None
+        self.autopilot.command_rates(*follower.command(self.state()))
+        self.guidance.fly(follower, self._t0_s)
+
+    def follow_path(
+        self, follower: PathFollower, state_air: AircraftState, wind_ned_m_s=(0.0, 0.0, 0.0), frame_s: float = 0.1
+    ) -> tuple[float, float]:
+        """Path following for one frame of ``frame_s``: ``follower``'s rates from ``state_air`` (this frame's state,
+        relative to the air mass moving at ``wind_ned_m_s``), held until the next call or ``command_rates``.
+
+        On a model with the in-JSBSim line guidance and 0.1 s frames the law runs in JSBSim (it computed this
+        frame's rates at this frame's step; they are returned), except on the first frame of a stretch of path
+        following, which Python computes and writes as before. Otherwise the Python law is written each frame."""
+        g = self.guidance
+        if g is None or round(frame_s * self.rate_hz) != GUIDANCE_STEPS or self._steps % GUIDANCE_STEPS:
+            rates = follower.command(state_air)
+            self.command_rates(*rates)
+            return rates
+        if g.follower is not follower:
+            g.fly(follower, self._t0_s, wind_ned_m_s, enabled=False)
+        if not g.enabled:
+            rates = follower.command(state_air)
+            self._hold = None
+            self._require_autopilot().command_rates(*rates)
+            g.set_enabled(True)
+            return rates
+        return g.rates()
 
     def controls(self) -> dict[str, float]:
         """Surface positions (rad) and throttle (norm), for the encounter log."""
@@ -289,6 +331,8 @@ class JSBSimAircraft:
         if not (math.isfinite(pitch_rate_rad_s) and math.isfinite(yaw_rate_rad_s)):
             raise ValueError(f"non-finite rate command ({pitch_rate_rad_s}, {yaw_rate_rad_s}) for {self.name}")
         self._hold = None
+        if self.guidance is not None:
+            self.guidance.set_enabled(False)
         self._require_autopilot().command_rates(pitch_rate_rad_s, yaw_rate_rad_s)
 
     def advance(self, duration_s: float) -> AircraftState:

@@ -131,6 +131,28 @@ AP_BANK_CMD = _r("ap/bank-cmd-rad", "rad")
 AP_GAIN_SCHEDULE = _r("ap/gain-schedule", "qbar_ref / qbar, clipped to [0.3, 2.5] (multiplies the surface PI inputs)")
 AUTOPILOT_SCHEDULE = (AP_GAIN_SCHEDULE,)
 
+# --- straight-line guidance in JSBSim (aircraft/host_uav/Systems/line_guidance.xml); SI values ---
+GUIDE_ENABLED = _w("guide/enabled", "0 = off (the autopilot keeps Python's rate commands), 1 = fly the line")
+GUIDE_T0 = _w("guide/t0-sec", "s (sim time of the encounter's t = 0, for the air-mass drift)")
+GUIDE_RNE = tuple(_w(f"guide/rne-{i}{j}", "-") for i in range(3) for j in range(3))  # R_ne, row-major
+GUIDE_ECEF0 = tuple(_w(f"guide/ecef0-{axis}-m", "m") for axis in "xyz")
+GUIDE_POINT = tuple(_w(f"guide/point-{axis}-m", "m") for axis in "ned")
+GUIDE_DIR = tuple(_w(f"guide/dir-{axis}", "unit vector, NED") for axis in "ned")
+GUIDE_WIND = tuple(_w(f"guide/wind-{axis}-m_sec", "m/s") for axis in "ned")
+GUIDE_LOOKAHEAD = _w("guide/lookahead-sec", "s")
+GUIDE_MIN_LOOKAHEAD = _w("guide/min-lookahead-m", "m")
+GUIDE_COURSE_GAIN = _w("guide/course-gain-1_sec", "1/s")
+GUIDE_FLIGHT_PATH_GAIN = _w("guide/flight-path-gain-1_sec", "1/s")
+GUIDE_PITCH_LIMIT = _w("guide/pitch-rate-limit-rad_sec", "rad/s")
+GUIDE_YAW_LIMIT = _w("guide/yaw-rate-limit-rad_sec", "rad/s")
+GUIDE_PITCH_RATE = _r("guide/pitch-rate-cmd-rad_sec", "rad/s")  # the law's output (before the enable switch)
+GUIDE_YAW_RATE = _r("guide/yaw-rate-cmd-rad_sec", "rad/s")
+GUIDANCE = (
+    GUIDE_ENABLED, GUIDE_T0, *GUIDE_RNE, *GUIDE_ECEF0, *GUIDE_POINT, *GUIDE_DIR, *GUIDE_WIND, GUIDE_LOOKAHEAD,
+    GUIDE_MIN_LOOKAHEAD, GUIDE_COURSE_GAIN, GUIDE_FLIGHT_PATH_GAIN, GUIDE_PITCH_LIMIT, GUIDE_YAW_LIMIT,
+    GUIDE_PITCH_RATE, GUIDE_YAW_RATE,
+)  # fmt: skip
+
 # Groups verified on load: every model must have CORE; models flown by the rate autopilot also AUTOPILOT.
 CORE = (
     SIM_TIME, SIM_DT, ECEF_X, ECEF_Y, ECEF_Z, LAT_GEOD, LON, ALT_GEOD, H_AGL,
