@@ -38,7 +38,7 @@ def test_sampled_sweep_is_seeded_and_within_the_law():
     ({"sweep": {"parameters": {"saa.r00_rad": [0.1]}}}, r"study.toml: \[sweep\] parameters.*unknown parameter "
                                                         r"'saa.r00_rad'"),
     ({"arm": [{"name": "x", "overrides": {"sensor.pixel_noise_px": -1.0}}]},
-     r"study.toml: \[\[arm\]\] #1 overrides sensor.pixel_noise_px.*>= 0"),
+     r"study.toml: \[\[arm\]\] #1 overrides sensor.pixel_noise_px.*\[0, 1000\]"),
     ({"autopilot": {"turn_mode": "roll"}}, r"study.toml: \[autopilot\] autopilot.turn_mode.*skid"),
     ({"arm": [{"name": "x", "overrides": {"saa.r0_rad": 0.5}}]}, r"study.toml: arm 'x'.*r_th_rad"),
     ({"arm": [{"name": "unequipped"}]}, "used twice"),
@@ -47,3 +47,28 @@ def test_sampled_sweep_is_seeded_and_within_the_law():
 def test_bad_arms_raise_value_error_naming_file_and_field(data, match):
     with pytest.raises(ValueError, match=match):
         arms(**data)
+
+
+RECORD = {"encounter_index": 0, "duration_s": 6.0, "flight": {"dynamics": "kinematic"},
+          "host": {"aircraft": "kinematic", "position_ned_m": [0.0, 0.0, -100.0], "heading_rad": 0.0,
+                   "flight_path_rad": 0.0, "airspeed_m_s": 20.0},
+          "intruder": {"aircraft": "kinematic", "position_ned_m": [600.0, 0.0, -100.0], "heading_rad": 3.14159,
+                       "flight_path_rad": 0.0, "airspeed_m_s": 20.0}}
+
+
+def test_the_saa_rate_has_one_owner_the_frame_rate():
+    """``saa.saa_rate_hz = 5`` is refused in one line naming the owner (it used to be accepted and fly 10 Hz);
+    ``sensor.frame_rate_hz = 5`` flies the SAA at 5 Hz: one frame, one supervisor step, every 0.2 s."""
+    from study.encounter.engine import run_encounter
+    from study.mc.flight import encounter_scenario
+
+    for table in ({"arm": [{"name": "slow", "overrides": {"saa.saa_rate_hz": 5.0}}]}, {"saa": {"saa_rate_hz": 5.0}}):
+        with pytest.raises(ValueError, match=r"study.toml: .*saa.saa_rate_hz.*set sensor.frame_rate_hz") as info:
+            arms(**table)
+        assert "\n" not in str(info.value)
+    slow = arms(arm=[{"name": "slow", "overrides": {"sensor.frame_rate_hz": 5.0}}])[1]
+    scenario = encounter_scenario(RECORD, slow, seed=3)
+    assert scenario.saa.saa_rate_hz == 5.0 and scenario.saa.dt_s == 0.2
+    log = run_encounter(scenario).log
+    assert log.t_s.size == 31 and log.t_s[-1] == pytest.approx(6.0)
+    assert abs(float(log.t_s[1] - log.t_s[0]) - 0.2) < 1e-12

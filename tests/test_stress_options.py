@@ -260,7 +260,7 @@ def test_stress_overrides_are_accepted_and_reach_the_scenario():
         ({"atmosphere.wind_north_m_s": 40.0}, "atmosphere.wind_north_m_s.*-20 .. 20"),
         ({"atmosphere.turbulence": "severe"}, "atmosphere.turbulence.*moderate"),
         ({"autopilot.airspeed_hold": 1}, "airspeed_hold.*true or false"),
-        ({"sensor.dropout_probability": 2.0}, "sensor.dropout_probability.*0 .. 1"),
+        ({"sensor.dropout_probability": 2.0}, r"sensor.dropout_probability.*\[0, 1\]"),
         ({"sensor.width_px": 0}, "width_px"),
     ],
 )

@@ -28,12 +28,13 @@ from saa_core.camera import PinholeCamera
 from saa_core.conventions import bearing_from_body, rotation_body_from_ned
 from saa_core.supervisor import Supervisor
 from study.encounter import metrics
-from study.encounter.intruder import IntruderGuidance, air_mass_state
-from study.encounter.scenario import Scenario, check_flyable
+from study.encounter.intruder import Behaviour, IntruderGuidance, air_mass_state
+from study.encounter.scenario import Logic, Scenario, check_flyable
 from study.errors import AircraftDiverged
+from study.world.autopilot import TurnMode
 from study.world.guidance import PathFollower, StraightPath
 from study.world.sensor import CameraSensor, undistort_to_bearing
-from study.world.vehicle import AircraftInit, Vehicle
+from study.world.vehicle import AircraftInit, FlightModel, Vehicle
 
 
 class Outcome(enum.Enum):
@@ -116,14 +117,13 @@ def make_vehicle(init: AircraftInit, scenario: Scenario, role: str, seed: int | 
     The atmosphere of the scenario (steady wind, turbulence) is set up here; ``seed`` (the run seed, default the
     scenario's) seeds the turbulence."""
     atmosphere = scenario.atmosphere
-    if scenario.dynamics == "kinematic":
+    if scenario.dynamics is FlightModel.KINEMATIC:
         from study.world.kinematic import KinematicAircraft
 
         if atmosphere.windy:
             return KinematicAircraft(init, name=role, wind_ned_m_s=atmosphere.wind_ned_m_s)
         return KinematicAircraft(init, name=role)
     from study.world.aircraft import JSBSimAircraft
-    from study.world.autopilot import TurnMode
     from study.world.geodesy import GeodeticOrigin
 
     origin = GeodeticOrigin(
@@ -135,7 +135,7 @@ def make_vehicle(init: AircraftInit, scenario: Scenario, role: str, seed: int | 
     # A fresh model per encounter: loading costs ~4 ms, about what a reset costs, and a reset model's trim depends
     # on what it flew before (mm-level differences), which would make a run depend on its worker's history.
     aircraft = JSBSimAircraft(init.aircraft, origin=origin, name=role, rate_hz=scenario.physics_rate_hz)
-    turn_mode = TurnMode.BANK if scenario.turn_mode == "bank" else TurnMode.SKID
+    turn_mode = scenario.turn_mode
     airspeed_hold = scenario.airspeed_hold if role == "host" else True
     if atmosphere.calm:
         aircraft.reset(init, turn_mode=turn_mode, airspeed_hold=airspeed_hold)
@@ -150,11 +150,11 @@ def make_vehicle(init: AircraftInit, scenario: Scenario, role: str, seed: int | 
 
 def make_logic(scenario: Scenario, camera: PinholeCamera):
     """The onboard avoidance logic: the paper's supervisor ("envelope") or a baseline of ``saa_core.logic``."""
-    if scenario.logic == "envelope":
+    if scenario.logic is Logic.ENVELOPE:
         return Supervisor(scenario.saa, camera)
     from saa_core.logic import make_logic as make_saa_logic
 
-    return make_saa_logic(scenario.logic, scenario.saa, camera)
+    return make_saa_logic(scenario.logic.value, scenario.saa, camera)
 
 
 def fly_straight(vehicle: Vehicle, init: AircraftInit) -> None:
@@ -211,10 +211,10 @@ def run_encounter(scenario: Scenario, saa_enabled: bool | None = None, seed: int
     windy = scenario.atmosphere.windy
     wind = np.asarray(scenario.atmosphere.wind_ned_m_s, dtype=float)
     guidance = None
-    if scenario.intruder_behaviour != "straight" or windy:
+    if scenario.intruder_behaviour is not Behaviour.STRAIGHT or windy:
         guidance = IntruderGuidance(
             scenario.intruder_behaviour, scenario.intruder_maneuver, scenario.intruder,
-            bank_turns=scenario.turn_mode == "bank" and scenario.dynamics == "jsbsim",
+            bank_turns=scenario.turn_mode is TurnMode.BANK and scenario.dynamics is FlightModel.JSBSIM,
         )
     dt = 1.0 / scenario.sensor.frame_rate_hz
     n_frames = int(math.floor(scenario.duration_s / dt + 1e-9)) + 1

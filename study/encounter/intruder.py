@@ -26,6 +26,7 @@ reads the yaw command as the turn rate itself (docs/autopilot.md), so it gets ``
 from __future__ import annotations
 
 import dataclasses
+import enum
 import math
 from dataclasses import dataclass
 
@@ -35,8 +36,21 @@ from study.world.guidance import PathFollower, StraightPath
 from study.world.state import AircraftState
 from study.world.vehicle import AircraftInit
 
-BEHAVIOURS = ("straight", "turning", "climbing", "pursuit")
-PURSUIT_LAWS = ("pure", "lead")
+
+class Behaviour(enum.StrEnum):
+    """The intruder's behaviour (``[intruder] behaviour``); see the module docstring."""
+
+    STRAIGHT = "straight"
+    TURNING = "turning"
+    CLIMBING = "climbing"
+    PURSUIT = "pursuit"
+
+
+class PursuitLaw(enum.StrEnum):
+    PURE = "pure"  # steer at the host's current position
+    LEAD = "lead"  # steer at the constant-velocity intercept point
+
+
 COURSE_GAIN_1_S = 1.0  # pursuit: course rate per rad of course error (then saturated)
 FLIGHT_PATH_GAIN_1_S = 0.5  # flight-path rate per rad of flight-path error, as the path follower's
 MAX_FLIGHT_PATH_RAD = math.radians(15.0)  # steepest climb or dive a pursuit or climb asks for
@@ -49,7 +63,7 @@ class IntruderManeuver:
     turn_rate_rad_s: float = 0.0  # "turning": course rate, > 0 to the right
     vertical_rate_m_s: float = 0.0  # "climbing": > 0 up
     maneuver_start_s: float = 0.0  # every behaviour: when the manoeuvre starts
-    pursuit_law: str = "pure"  # "pursuit": "pure" or "lead"
+    pursuit_law: PursuitLaw = PursuitLaw.PURE  # "pursuit" only
     max_turn_rate_rad_s: float = 0.35  # saturation of every course and flight-path rate command (~20 deg/s)
 
     def __post_init__(self) -> None:
@@ -61,8 +75,9 @@ class IntruderManeuver:
             raise ValueError(f"maneuver_start_s must be >= 0, got {self.maneuver_start_s!r}")
         if self.max_turn_rate_rad_s <= 0.0:
             raise ValueError(f"max_turn_rate_rad_s must be > 0, got {self.max_turn_rate_rad_s!r}")
-        if self.pursuit_law not in PURSUIT_LAWS:
-            raise ValueError(f"pursuit_law must be one of {', '.join(PURSUIT_LAWS)}, got {self.pursuit_law!r}")
+        if self.pursuit_law not in tuple(PursuitLaw):
+            raise ValueError(f"pursuit_law must be one of {', '.join(PursuitLaw)}, got {self.pursuit_law!r}")
+        object.__setattr__(self, "pursuit_law", PursuitLaw(self.pursuit_law))
 
     def replace(self, **changes) -> IntruderManeuver:
         return dataclasses.replace(self, **changes)
@@ -100,10 +115,10 @@ def intercept_direction(relative_ned_m: np.ndarray, target_velocity_ned_m_s: np.
 class IntruderGuidance:
     """Rate commands of one intruder behaviour; ``command`` once per frame, with both states in the air-mass frame."""
 
-    def __init__(self, behaviour: str, maneuver: IntruderManeuver, init: AircraftInit, bank_turns: bool = False):
-        if behaviour not in BEHAVIOURS:
-            raise ValueError(f"behaviour must be one of {', '.join(BEHAVIOURS)}, got {behaviour!r}")
-        self.behaviour = behaviour
+    def __init__(self, behaviour: Behaviour, maneuver: IntruderManeuver, init: AircraftInit, bank_turns: bool = False):
+        if behaviour not in tuple(Behaviour):
+            raise ValueError(f"behaviour must be one of {', '.join(Behaviour)}, got {behaviour!r}")
+        self.behaviour = Behaviour(behaviour)
         self.maneuver = maneuver
         self.bank_turns = bank_turns
         self.initial_flight_path_rad = init.flight_path_rad
@@ -117,14 +132,14 @@ class IntruderGuidance:
 
     def command(self, t_s: float, intruder: AircraftState, host: AircraftState) -> tuple[float, float]:
         m = self.maneuver
-        if self.behaviour == "straight" or t_s < m.maneuver_start_s - 1e-9:
+        if self.behaviour is Behaviour.STRAIGHT or t_s < m.maneuver_start_s - 1e-9:
             return self.line.command(intruder)
         if self.started_s is None:
             self.started_s = t_s
         v = np.asarray(intruder.velocity_ned_m_s, float)
         speed = float(np.linalg.norm(v))
         chi, gamma = math.atan2(v[1], v[0]), math.atan2(-v[2], math.hypot(v[0], v[1]))
-        if self.behaviour == "turning":
+        if self.behaviour is Behaviour.TURNING:
             if self.start_course_rad is None:
                 self.start_course_rad = chi
             # feed-forward of the turn rate plus feedback on the course, so that the track (not only the nose)
@@ -133,20 +148,20 @@ class IntruderGuidance:
             turn = m.turn_rate_rad_s + COURSE_GAIN_1_S * _wrap(course_ref - chi)
             pitch = FLIGHT_PATH_GAIN_1_S * (self.initial_flight_path_rad - gamma)
             yaw = turn if self.bank_turns else turn * math.cos(intruder.pitch_rad)
-        elif self.behaviour == "climbing":
+        elif self.behaviour is Behaviour.CLIMBING:
             gamma_d = math.asin(float(np.clip(m.vertical_rate_m_s / max(speed, 1e-6), -1.0, 1.0)))
             gamma_d = float(np.clip(gamma_d, -MAX_FLIGHT_PATH_RAD, MAX_FLIGHT_PATH_RAD))
             pitch = FLIGHT_PATH_GAIN_1_S * (gamma_d - gamma)
             yaw = self.line.command(intruder)[1]
         else:  # pursuit
             rel = np.asarray(host.position_ned_m, float) - np.asarray(intruder.position_ned_m, float)
-            aim = rel if m.pursuit_law == "pure" else intercept_direction(rel, host.velocity_ned_m_s, speed)
+            aim = rel if m.pursuit_law is PursuitLaw.PURE else intercept_direction(rel, host.velocity_ned_m_s, speed)
             chi_d = math.atan2(aim[1], aim[0])
             gamma_d = float(np.clip(math.atan2(-aim[2], math.hypot(aim[0], aim[1])),
                                     -MAX_FLIGHT_PATH_RAD, MAX_FLIGHT_PATH_RAD))
             pitch = FLIGHT_PATH_GAIN_1_S * (gamma_d - gamma)
             yaw = COURSE_GAIN_1_S * _wrap(chi_d - chi) * math.cos(intruder.pitch_rad)
         lim = m.max_turn_rate_rad_s
-        if self.behaviour != "turning":  # a commanded turn is flown as asked; the steering laws saturate
+        if self.behaviour is not Behaviour.TURNING:  # a commanded turn is flown as asked; the steering laws saturate
             yaw = float(np.clip(yaw, -lim, lim))
         return float(np.clip(pitch, -lim, lim)), float(yaw)

@@ -5,14 +5,14 @@ The encounters are flown by ``study.encounter.engine`` like any other; ``study.w
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 
 from saa_core.params import SAAParams
-from study.encounter.scenario import Scenario
-from study.world.sensor import SensorParams
-from study.world.vehicle import AircraftInit, wing_span_m
+from study.encounter.scenario import build_scenario
+from study.world.vehicle import AircraftInit, FlightModel, wing_span_m
 
 # --- Reference scenario ---------------------------------------------------------------------------------------
 
@@ -25,18 +25,15 @@ def reference_scenario(
     max_detection_range_m: float = math.inf,
 ):
     """The paper's validation set-up as a ``Scenario`` for ``study.encounter.engine``: kinematic aircraft, an ideal
-    camera
-    (no noise, every in-view target detected out to ``max_detection_range_m``), the SAA at 10 Hz."""
+    camera (no noise, every in-view target detected out to ``max_detection_range_m``) at the SAA rate of
+    ``params``."""
     params = SAAParams() if params is None else params
-    sensor = SensorParams(
-        frame_rate_hz=params.saa_rate_hz, pixel_noise_px=0.0, detection_p50_px=0.0, detection_scale_px=0.0,
-        max_detection_range_m=max_detection_range_m,
-    )
-    return Scenario(
-        name="kinematic reference", source="study.encounter.reference", duration_s=duration_s, dynamics="kinematic",
-        physics_rate_hz=100.0, seed=0, origin_lat_deg=47.0, origin_lon_deg=8.0, origin_height_m=0.0,
-        host=host, intruder=intruder, intruder_span_m=wing_span_m("kinematic"), intruder_behaviour="straight",
-        saa_enabled=True, saa=params, sensor=sensor, turn_mode="skid", airspeed_hold=True,
+    sensor = {"frame_rate_hz": params.saa_rate_hz, "pixel_noise_px": 0.0, "detection_p50_px": 0.0,
+              "detection_scale_px": 0.0, "max_detection_range_m": max_detection_range_m}
+    return build_scenario(
+        "study.encounter.reference", name="kinematic reference", host=host, intruder=intruder, duration_s=duration_s,
+        options={"saa": dataclasses.asdict(params), "sensor": sensor, "intruder": {"span_m": wing_span_m("kinematic")}},
+        dynamics=FlightModel.KINEMATIC, physics_rate_hz=100.0, seed=0,
     )
 
 

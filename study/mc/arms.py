@@ -13,128 +13,29 @@ An arm is a plain dict ``{"arm_id", "name", "saa_enabled", "overrides"}`` (JSON-
 
 from __future__ import annotations
 
-import dataclasses
+import enum
 import itertools
-import math
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from study.encounter import schema
 from study.mc.distributions import DistributionError, parse_distribution
 
 UNEQUIPPED = "unequipped"
 _SWEEP_SEED_KEY = 2**40  # spawn key of the sweep's random stream; encounter keys are the indices (< 1e7)
 
 
-def _positive(x: Any) -> bool:
-    return _real(x) and x > 0.0
-
-
-def _non_negative(x: Any) -> bool:
-    return _real(x) and x >= 0.0
-
-
-def _real(x: Any) -> bool:
-    return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
-
-
-def _bool(x: Any) -> bool:
-    return isinstance(x, bool)
-
-
-def _in(low: float, high: float) -> Callable[[Any], bool]:
-    return lambda x: _real(x) and low <= x <= high
-
-
-def _one_of(*allowed: str) -> tuple[Callable[[Any], bool], str]:
-    return (lambda x: x in allowed), " or ".join(f'"{a}"' for a in allowed)
-
-
-def _ranged(table: dict) -> dict[str, tuple[Callable[[Any], bool], str]]:
-    return {k: (_in(r.low, r.high), f"a number in {r.low:g} .. {r.high:g}") for k, r in table.items()}
-
-
-def _stress_parameters() -> dict[str, tuple[Callable[[Any], bool], str]]:
-    """Stress options (docs/stress-options.md): the scenario loader's names, allowed values and ranges."""
-    from study.encounter.intruder import BEHAVIOURS, PURSUIT_LAWS
-    from study.encounter.scenario import ATMOSPHERE_FIELDS, LOGICS, MANEUVER_FIELDS, TURBULENCE
-
-    out = {
-        "saa.logic": _one_of(*LOGICS),
-        "saa.roll_compensation": (_bool, "true or false"),
-        "saa.range_oracle": (_bool, "true or false"),
-        "autopilot.airspeed_hold": (_bool, "true or false"),
-        "intruder.behaviour": _one_of(*BEHAVIOURS),
-        "intruder.pursuit_law": _one_of(*PURSUIT_LAWS),
-        "atmosphere.turbulence": _one_of(*TURBULENCE),
-    }
-    out |= {f"intruder.{k}": v for k, v in _ranged(MANEUVER_FIELDS).items()}
-    # Study only: start the manoeuvre this long before the encounter's sampled closest approach (so that the
-    # intruder manoeuvres during the avoidance, and the conflict is not simply removed long before it).
-    out["intruder.maneuver_before_cpa_s"] = (_in(0.0, 3600.0), "a number in 0 .. 3600 (s)")
-    out |= {f"atmosphere.{k}": v for k, v in _ranged(ATMOSPHERE_FIELDS).items()}
-    return out
-
-
-def _field_parameters(group: str, cls, number_check=None) -> dict[str, tuple[Callable[[Any], bool], str]]:
-    """Every field of the parameter dataclass ``cls`` as ``group.*``: the type is checked here, the range by
-    ``cls`` itself when the arm is built. ``number_check(name)`` picks the check for a float field."""
-    out: dict[str, tuple[Callable[[Any], bool], str]] = {}
-    for f in dataclasses.fields(cls):
-        if f.type in ("bool", bool):
-            out[f"{group}.{f.name}"] = (_bool, "true or false")
-        elif f.type in ("int", int):
-            out[f"{group}.{f.name}"] = (lambda x: isinstance(x, int) and not isinstance(x, bool), "an integer")
-        else:
-            out[f"{group}.{f.name}"] = ((number_check(f.name) if number_check else _real), "a number")
-    return out
-
-
-def _sensor_parameters() -> dict[str, tuple[Callable[[Any], bool], str]]:
-    """Every ``SensorParams`` field (and ``preset``, ``hfov_deg``, ``vfov_deg``) as ``sensor.*``; the type here,
-    the range by ``SensorParams`` itself (``_check_combination``)."""
-    from study.world.sensor_params import PRESETS, SensorParams
-
-    out = _field_parameters("sensor", SensorParams, lambda name: _real if name in _SIGNED_SENSOR else _non_negative)
-    out["sensor.hfov_deg"] = (_positive, "a number > 0")
-    out["sensor.vfov_deg"] = (_positive, "a number > 0")
-    out["sensor.preset"] = _one_of(*PRESETS)
-    return out
-
-
-_SIGNED_SENSOR = ("k1", "k2", "p1", "p2", "k3")
-
-# Every parameter a study may override: dotted name -> (check, what is allowed). Units are in the names.
-PARAMETERS: dict[str, tuple[Callable[[Any], bool], str]] = {
-    "saa.r0_rad": (_positive, "a number > 0"),
-    "saa.r_th_rad": (_positive, "a number > 0"),
-    "saa.eps0_rad": (_non_negative, "a number >= 0"),
-    "saa.eps1_rad_s": (_positive, "a number > 0"),
-    "saa.alpha_s": (_non_negative, "a number >= 0"),
-    "saa.lambda1_1_s": (_positive, "a number > 0 (1/s)"),
-    "saa.lambda2_1_s": (_positive, "a number > 0 (1/s)"),
-    "saa.d_min_m": (_positive, "a number > 0"),
-    "sensor.pixel_noise_px": (_non_negative, "a number >= 0"),
-    "sensor.max_detection_range_m": (_positive, "a number > 0"),
-    "sensor.false_alarm_rate_per_frame": (_non_negative, "a number >= 0"),
-    "sensor.latency_s": (_non_negative, "a number >= 0"),
-    "sensor.frame_rate_hz": (_positive, "a number > 0"),
-    "sensor.dropout_probability": (_in(0.0, 1.0), "a number in 0 .. 1"),
-    "sensor.false_alarm_override_probability": (_in(0.0, 1.0), "a number in 0 .. 1"),
-    "autopilot.turn_mode": (lambda x: x in ("skid", "bank"), '"skid" or "bank"'),
-}
-def _saa_parameters() -> dict[str, tuple[Callable[[Any], bool], str]]:
-    """Every ``SAAParams`` field as ``saa.*``: the type here, the range by ``SAAParams`` itself."""
-    from saa_core.params import SAAParams
-
-    return _field_parameters("saa", SAAParams)
-
-
-PARAMETERS = {**_saa_parameters(), **_sensor_parameters(), **PARAMETERS, **_stress_parameters()}
-GROUPS = ("saa", "sensor", "autopilot", "intruder", "atmosphere")
+# Every parameter a study may override is an option of the scenario schema (``study.encounter.schema``):
+# ``group.field``, units in the names, its check and its allowed values from there.
+GROUPS = tuple(schema.OPTION_GROUPS)
 WORLD_GROUPS = ("autopilot", "intruder", "atmosphere")  # what changes the flight, not the equipment
-
+# Study only: start the manoeuvre this long before the encounter's sampled closest approach (so that the intruder
+# manoeuvres during the avoidance, and the conflict is not simply removed long before it).
+STUDY_ONLY = {"intruder.maneuver_before_cpa_s": schema.Number(0.0, 3600.0)}
+PARAMETERS = (*schema.option_names(), *STUDY_ONLY)
+# [saa] keys that choose the onboard pipeline rather than tune it (not SAAParams fields).
+PIPELINE_KEYS = tuple(schema.PIPELINE)
 
 # Short names accepted in study files for the SAAParams fields (the paper's symbols).
 ALIASES = {"saa.lambda1": "saa.lambda1_1_s", "saa.lambda2": "saa.lambda2_1_s",
@@ -165,27 +66,17 @@ def _flatten(prefix: str, table: dict[str, Any]) -> dict[str, Any]:
 
 
 def check_override(where: str, name: str, value: Any) -> Any:
-    """Validate one override; raises ValueError naming ``where`` (file and field) and what is allowed."""
+    """Validate one override against the scenario schema; raises ValueError naming ``where`` (file and field) and
+    what is allowed. Returns the value as the scenario builder takes it (numbers as float, choices as strings)."""
     name = ALIASES.get(name, name)
-    if name not in PARAMETERS:
-        raise ValueError(f"{where}: unknown parameter {name!r}; allowed: {', '.join(PARAMETERS)}")
-    check, allowed = PARAMETERS[name]
-    if not check(value):
-        raise ValueError(f"{where}: {name} = {value!r} is not allowed; it must be {allowed}")
-    if isinstance(value, bool) or name in _INTEGER_PARAMETERS:
-        return value
-    return float(value) if isinstance(value, int | float) else value
-
-
-_INTEGER_PARAMETERS = ("sensor.width_px", "sensor.height_px")
+    if name in STUDY_ONLY:
+        return STUDY_ONLY[name].parse(where, name, value)
+    checked = schema.check_option(where, name, value)
+    return checked.value if isinstance(checked, enum.Enum) else checked
 
 
 def _check_overrides(where: str, overrides: dict[str, Any]) -> dict[str, Any]:
     return {ALIASES.get(name, name): check_override(f"{where} {name}", name, v) for name, v in overrides.items()}
-
-
-# [saa] keys that choose the onboard pipeline rather than tune it (not SAAParams fields; see study.encounter.scenario).
-PIPELINE_KEYS = ("logic", "roll_compensation", "range_oracle")
 
 
 def _check_saa_combination(where: str, overrides: dict[str, Any]) -> None:
@@ -235,7 +126,7 @@ def _sample_arms(where: str, params: dict[str, Any], n_arms: int, seed: int) -> 
     for name, spec in params.items():
         name = ALIASES.get(name, name)
         if name not in PARAMETERS:
-            raise ValueError(f"{where}: unknown parameter {name!r}; allowed: {', '.join(PARAMETERS)}")
+            check_override(f"{where} {name}", name, None)  # raises: unknown, or not a study parameter
         try:
             laws[name] = parse_distribution(f"{where} {name}", spec)
         except DistributionError as exc:

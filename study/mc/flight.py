@@ -3,8 +3,8 @@
 ``record`` is an encounter from ``study.mc.sampling`` (plain dict), ``arm`` one of ``study.mc.arms`` and ``seed``
 the encounter's flight seed (the same for every arm: paired comparison). The encounter is turned into a
 ``study.encounter.scenario.Scenario`` and flown by the one closed-loop engine,
-``study.encounter.engine.run_encounter``, with the
-flight model of ``record["flight"]["dynamics"]`` ("jsbsim" 6-DOF, or "kinematic", the paper's reference model).
+``study.encounter.engine.run_encounter``, with the flight model of ``record["flight"]["dynamics"]`` ("jsbsim"
+6-DOF, or "kinematic", the paper's reference model).
 It returns the engine's metrics. A diverged aircraft raises ``AircraftDiverged`` so that the runner stores the run
 as failed with its reason.
 
@@ -20,7 +20,6 @@ from typing import Any
 
 from study.mc.arms import PIPELINE_KEYS, split_overrides
 from study.mc.sampling import aircraft_init
-from study.world.vehicle import wing_span_m
 
 # Every metric fly() returns; the runner stores them all (main ones as columns, see study.mc.store).
 METRICS = (
@@ -34,55 +33,39 @@ METRICS = (
 
 
 def saa_params(arm: dict[str, Any]):
-    """``SAAParams`` of an arm: the defaults with the arm's ``saa.*`` overrides (the SAA runs at the frame rate)."""
+    """``SAAParams`` of an arm: the defaults with the arm's ``saa.*`` overrides, at the arm's frame rate."""
     from saa_core.params import SAAParams
 
     groups = split_overrides(arm.get("overrides", {}))
     saa = {k: v for k, v in groups["saa"].items() if k not in PIPELINE_KEYS}
-    if "frame_rate_hz" in groups["sensor"]:
-        saa["saa_rate_hz"] = groups["sensor"]["frame_rate_hz"]
+    saa["saa_rate_hz"] = groups["sensor"].get("frame_rate_hz", SAAParams().saa_rate_hz)
     return dataclasses.replace(SAAParams(), **saa)
 
 
 def encounter_scenario(record: dict[str, Any], arm: dict[str, Any], seed: int):
-    """The ``Scenario`` that flies this encounter under this arm."""
-    from study.encounter.scenario import Scenario, atmosphere_from_mapping, maneuver_from_mapping
-    from study.world.sensor import SensorParams
+    """The ``Scenario`` that flies this encounter under this arm (``study.encounter.scenario.build_scenario``)."""
+    from study.encounter.scenario import build_scenario
+    from study.world.vehicle import FlightModel
 
     groups = split_overrides(arm.get("overrides", {}))
     flight = record.get("flight", {})
     host, intruder = aircraft_init(record["host"]), aircraft_init(record["intruder"])
-    where = f"arm {arm.get('name', arm.get('arm_id'))!r}"
-    pipeline = groups["saa"]
+    label = arm.get("name", arm.get("arm_id"))
     intruder_options = dict(groups["intruder"])
     if "maneuver_before_cpa_s" in intruder_options:  # a study-only key: timed from this encounter's CPA
         lead_s = float(intruder_options.pop("maneuver_before_cpa_s"))
         intruder_options["maneuver_start_s"] = max(0.0, float(record["geometry"]["time_to_cpa_s"]) - lead_s)
-    return Scenario(
-        name=f"encounter {record['encounter_index']} / {arm.get('name', arm.get('arm_id'))}",
-        source="<study>",
-        duration_s=float(record["duration_s"]),
-        dynamics=flight.get("dynamics", "kinematic"),
-        physics_rate_hz=120.0,
-        seed=int(seed),
-        origin_lat_deg=47.0,
-        origin_lon_deg=8.0,
-        origin_height_m=0.0,
+    options = {**groups, "intruder": intruder_options, "saa": {**groups["saa"], "enabled": bool(arm["saa_enabled"])}}
+    return build_scenario(
+        f"arm {label!r}",
+        name=f"encounter {record['encounter_index']} / {label}",
         host=host,
         intruder=intruder,
-        intruder_span_m=wing_span_m(intruder.aircraft),
-        intruder_behaviour=intruder_options.get("behaviour", "straight"),
-        saa_enabled=bool(arm["saa_enabled"]),
-        saa=saa_params(arm),
-        sensor=SensorParams.from_mapping(groups["sensor"]),
-        turn_mode=groups["autopilot"].get("turn_mode", "skid"),
-        airspeed_hold=bool(groups["autopilot"].get("airspeed_hold", True)),
+        duration_s=float(record["duration_s"]),
+        options=options,
+        dynamics=FlightModel(flight.get("dynamics", FlightModel.KINEMATIC)),
+        seed=int(seed),
         rejoin_tolerance_m=float(flight.get("rejoin_tolerance_m", 10.0)),
-        intruder_maneuver=maneuver_from_mapping(f"{where}: intruder", intruder_options),
-        atmosphere=atmosphere_from_mapping(where, groups["atmosphere"]),
-        logic=pipeline.get("logic", "envelope"),
-        roll_compensation=bool(pipeline.get("roll_compensation", False)),
-        range_oracle=bool(pipeline.get("range_oracle", False)),
     )
 
 

@@ -135,7 +135,7 @@ def sample_encounter(study: Study, index: int) -> dict[str, Any]:
                             "check intruder speeds against approach_bearing_rad")
     record.update(encounter_index=index, threatening=threatening, flight_seed=flight_seed,
                   duration_s=record["geometry"]["time_to_cpa_s"] + study.duration_after_cpa_s,
-                  flight={"dynamics": study.dynamics, "rejoin_tolerance_m": study.rejoin_tolerance_m})
+                  flight={"dynamics": study.dynamics.value, "rejoin_tolerance_m": study.rejoin_tolerance_m})
     return {k: record[k] for k in ("encounter_index", "threatening", "flight_seed", "duration_s", "flight",
                                    "geometry", "host", "intruder")}
 

@@ -23,6 +23,7 @@ from typing import Any
 
 from study.encounter.metrics import WELL_CLEAR_HORIZONTAL_M, WELL_CLEAR_VERTICAL_M
 from study.mc.distributions import Distribution, DistributionError, parse_distribution
+from study.world.vehicle import FlightModel
 
 ENCOUNTER_FIELDS = (
     "miss_horizontal_m",
@@ -37,7 +38,6 @@ ENCOUNTER_FIELDS = (
 HOST_FIELDS = ("aircraft", "position_ned_m", "heading_rad", "flight_path_rad", "airspeed_m_s")
 STUDY_FIELDS = ("name", "seed", "encounters", "duration_after_cpa_s", "non_threatening_fraction")
 FLIGHT_FIELDS = ("dynamics", "rejoin_tolerance_m")
-DYNAMICS = ("kinematic", "jsbsim")
 TOP_LEVEL = ("study", "host", "encounter", "non_threatening", "flight", "saa", "sensor", "autopilot", "intruder",
              "atmosphere", "arm", "sweep")
 
@@ -61,7 +61,7 @@ class Study:
     host: dict[str, Any]  # field -> Distribution (position_ned_m -> list of three)
     encounter: dict[str, Any]  # field -> Distribution, or for intruder_airspeed_m_s maybe {aircraft: Distribution}
     non_threatening: dict[str, Any]
-    dynamics: str = "kinematic"
+    dynamics: FlightModel = FlightModel.KINEMATIC
     rejoin_tolerance_m: float = 10.0
     arms: list[dict[str, Any]] = field(default_factory=list)
 
@@ -237,9 +237,10 @@ def parse_study(source: str, text: str) -> Study:
 
     fl = data.get("flight", {})
     _check_keys(source, "flight", fl, FLIGHT_FIELDS)
-    dynamics = fl.get("dynamics", "kinematic")
-    if dynamics not in DYNAMICS:
-        raise StudyError(f"{_where(source, 'flight', 'dynamics')} = {dynamics!r}; allowed {list(DYNAMICS)}")
+    dynamics = fl.get("dynamics", FlightModel.KINEMATIC.value)  # a study's default: the paper's reference model
+    if dynamics not in tuple(FlightModel):
+        raise StudyError(f"{_where(source, 'flight', 'dynamics')} = {dynamics!r}; allowed {[m.value for m in FlightModel]}")
+    dynamics = FlightModel(dynamics)
     rejoin = float(_number(source, "flight", "rejoin_tolerance_m", fl.get("rejoin_tolerance_m", 10.0), 0.01, 1e4))
 
     try:
@@ -248,7 +249,7 @@ def parse_study(source: str, text: str) -> Study:
         raise
     except ValueError as exc:
         raise StudyError(str(exc)) from None
-    if dynamics == "kinematic":
+    if dynamics is FlightModel.KINEMATIC:
         from study.mc.arms import kinematic_problems
 
         for arm in arms:

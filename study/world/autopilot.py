@@ -24,9 +24,15 @@ if TYPE_CHECKING:
     from study.world.aircraft import JSBSimAircraft
 
 
-class TurnMode(enum.IntEnum):
-    SKID = 0  # the paper's assumption: wings level, yaw rate from rudder
-    BANK = 1  # coordinated bank-to-turn: yaw-rate command -> bank angle atan(r V / g)
+class TurnMode(enum.StrEnum):
+    """How the rate autopilot turns; the value is the scenario-file spelling (``[autopilot] turn_mode``)."""
+
+    SKID = "skid"  # the paper's assumption: wings level, yaw rate from rudder
+    BANK = "bank"  # coordinated bank-to-turn: yaw-rate command -> bank angle atan(r V / g)
+
+
+# The value of the autopilot's turn-mode switch (rate_autopilot.xml) for each mode.
+TURN_MODE_SWITCH = {TurnMode.SKID: 0.0, TurnMode.BANK: 1.0}
 
 
 class RateAutopilot:
@@ -58,7 +64,7 @@ class RateAutopilot:
         self.io.write(P.AP_YAW_RATE_CMD, yaw_rate_rad_s)
 
     def set_turn_mode(self, mode: TurnMode) -> None:
-        self.io.write(P.AP_TURN_MODE, float(TurnMode(mode)))
+        self.io.write(P.AP_TURN_MODE, TURN_MODE_SWITCH[TurnMode(mode)])
 
     def set_airspeed_hold(self, enabled: bool, airspeed_m_s: float | None = None) -> None:
         if airspeed_m_s is not None:

@@ -2,12 +2,20 @@
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
 
 from study.world.state import AircraftState
+
+
+class FlightModel(enum.StrEnum):
+    """What flies the aircraft of an encounter (``[scenario] dynamics``, a study's ``[flight] dynamics``)."""
+
+    JSBSIM = "jsbsim"  # JSBSim 6-DOF with the rate autopilot in its XML systems
+    KINEMATIC = "kinematic"  # the paper's reference: zero roll, body rates flown exactly, constant airspeed
 
 
 @dataclass(frozen=True)
