@@ -239,7 +239,8 @@ def parse_study(source: str, text: str) -> Study:
     _check_keys(source, "flight", fl, FLIGHT_FIELDS)
     dynamics = fl.get("dynamics", FlightModel.KINEMATIC.value)  # a study's default: the paper's reference model
     if dynamics not in tuple(FlightModel):
-        raise StudyError(f"{_where(source, 'flight', 'dynamics')} = {dynamics!r}; allowed {[m.value for m in FlightModel]}")
+        allowed = [m.value for m in FlightModel]
+        raise StudyError(f"{_where(source, 'flight', 'dynamics')} = {dynamics!r}; allowed {allowed}")
     dynamics = FlightModel(dynamics)
     rejoin = float(_number(source, "flight", "rejoin_tolerance_m", fl.get("rejoin_tolerance_m", 10.0), 0.01, 1e4))
 
