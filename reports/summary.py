@@ -6,28 +6,11 @@ import math
 import textwrap
 
 from reports import style
+from study.encounter.metrics import REPORT_ROWS
 
-# (metric key, row label, kind): kind picks the formatting ("m", "s", "deg", "m/s", "bool", "int", "str").
-METRIC_ROWS = (
-    ("outcome", "outcome", "str"),
-    ("min_separation_m", "minimum separation (m)", "m"),
-    ("t_min_s", "time of minimum separation (s)", "s"),
-    ("horizontal_sep_m", "horizontal separation at minimum (m)", "m"),
-    ("vertical_sep_m", "vertical separation at minimum (m)", "m"),
-    ("nmac", "NMAC (500 ft / 100 ft)", "bool"),
-    ("lowc", "loss of well clear (2000 ft / 250 ft)", "bool"),
-    ("maneuvered", "manoeuvred", "bool"),
-    ("avoid_start_s", "avoidance start (s)", "s"),
-    ("avoid_stop_s", "avoidance stop (s)", "s"),
-    ("n_avoid_intervals", "avoidance intervals", "int"),
-    ("n_switches", "AVOID <-> RETURN switches", "int"),
-    ("max_path_deviation_m", "max path deviation (m)", "m"),
-    ("time_to_rejoin_s", "time to rejoin path after avoidance (s)", "s"),
-    ("max_roll_rad", "max |roll| (deg)", "deg"),
-    ("max_sideslip_rad", "max |sideslip| (deg)", "deg"),
-    ("airspeed_excursion_m_s", "max airspeed excursion (m/s)", "m/s"),
-    ("flown_s", "time flown (s)", "s"),
-)
+# (metric key, row label, kind): kind picks the formatting ("m", "s", "deg", "m/s", "bool", "int", "str"); from the
+# metadata of study.encounter.metrics.Metrics.
+METRIC_ROWS = REPORT_ROWS
 
 
 def format_value(value, kind: str) -> str:

@@ -27,8 +27,9 @@ import numpy as np
 from saa_core.camera import PinholeCamera
 from saa_core.conventions import bearing_from_body, rotation_body_from_ned
 from saa_core.supervisor import Supervisor
-from study.encounter import metrics
 from study.encounter.intruder import Behaviour, IntruderGuidance, air_mass_state
+from study.encounter.log import EncounterLog
+from study.encounter.metrics import Metrics, compute_metrics
 from study.encounter.scenario import Logic, Scenario, check_flyable
 from study.errors import AircraftDiverged
 from study.world.autopilot import TurnMode
@@ -44,51 +45,12 @@ class Outcome(enum.Enum):
 
 
 @dataclass
-class EncounterLog:
-    """Every signal at the SAA rate, as arrays (one row per camera frame)."""
-
-    t_s: np.ndarray
-    host_position_ned_m: np.ndarray
-    intruder_position_ned_m: np.ndarray
-    host_euler_rad: np.ndarray  # roll, pitch, yaw
-    host_rates_rad_s: np.ndarray  # p, q, r
-    host_airspeed_m_s: np.ndarray
-    host_alpha_rad: np.ndarray
-    host_beta_rad: np.ndarray
-    intruder_euler_rad: np.ndarray
-    true_bearing_rad: np.ndarray  # azimuth, elevation of the intruder from the exact geometry
-    detection_px: np.ndarray  # u, v of the delivered detection; NaN when none
-    detection_false: np.ndarray  # the delivered detection was a false alarm (ground truth, logging only)
-    mode: list[str]
-    saa_active: np.ndarray
-    command_rad_s: np.ndarray  # flown pitch and yaw rate commands
-    saa_command_rad_s: np.ndarray  # what the supervisor asked for (0 when inactive)
-    envelope_centre_rad: np.ndarray  # q
-    envelope_q_dot_rad_s: np.ndarray
-    envelope_radius_rad: np.ndarray
-    envelope_a_rad: np.ndarray
-    envelope_b_rad: np.ndarray
-    envelope_ellipse: np.ndarray
-    forward_in_envelope: np.ndarray
-    nearest_point_rad: np.ndarray  # q_n
-    de_dt_hat_rad_s: np.ndarray
-    surfaces: dict[str, np.ndarray]  # elevator/aileron/rudder/throttle positions where the vehicle reports them
-    path_origin_ned_m: np.ndarray
-    path_direction_ned: np.ndarray
-    # Stress-option signals (defaults keep hand-made logs valid).
-    saa_bearing_rad: np.ndarray | None = None  # azimuth, elevation handed to the SAA (after de-rotation); NaN: none
-    oracle_range_m: np.ndarray | None = None  # true range handed to the SAA (range oracle); NaN when off
-    intruder_command_rad_s: np.ndarray | None = None  # the intruder's pitch and yaw rate commands; NaN: line hold
-    wind_ned_m_s: np.ndarray = field(default_factory=lambda: np.zeros(3))  # steady wind the paths drift with
-
-
-@dataclass
 class EncounterResult:
     scenario: Scenario
     saa_enabled: bool
     outcome: Outcome
     log: EncounterLog
-    metrics: dict[str, float | int | str | bool]
+    metrics: Metrics
     error: str = ""
     failure: AircraftDiverged | None = None
     wall_time_s: float = 0.0
@@ -266,69 +228,13 @@ def run_encounter(scenario: Scenario, saa_enabled: bool | None = None, seed: int
         outcome, error, failure = Outcome.DIVERGED, str(exc), exc
     log = rec.finish(path, wind)
     m = compute_metrics(log, scenario.rejoin_tolerance_m)
-    if outcome is Outcome.COMPLETED and m["nmac"]:
+    if outcome is Outcome.COMPLETED and m.nmac:
         outcome = Outcome.NMAC
-    m["outcome"] = outcome.value
+    m.outcome = outcome.value
     return EncounterResult(
         scenario=scenario, saa_enabled=saa_on, outcome=outcome, log=log, metrics=m, error=error, failure=failure,
         wall_time_s=time.perf_counter() - started,
     )
-
-
-def compute_metrics(log: EncounterLog, rejoin_tolerance_m: float = 10.0) -> dict[str, float | int | bool]:
-    rel = log.intruder_position_ned_m - log.host_position_ned_m
-    cpa = metrics.closest_approach(log.t_s, rel)
-    intervals = metrics.avoidance_intervals(log.t_s, log.saa_active)
-    host_path_frame = log.host_position_ned_m
-    if np.any(log.wind_ned_m_s != 0.0):  # the planned path drifts with the air mass
-        host_path_frame = host_path_frame - log.t_s[:, None] * log.wind_ned_m_s
-    deviation = metrics.path_deviation_m(host_path_frame, log.path_origin_ned_m, log.path_direction_ned)
-    avoid_start = intervals[0][0] if intervals else math.nan
-    avoid_stop = intervals[-1][1] if intervals else math.nan
-    rejoin = (
-        metrics.time_to_rejoin_s(log.t_s, deviation, avoid_stop, rejoin_tolerance_m) if intervals else math.nan
-    )
-    return {
-        "min_separation_m": cpa.separation_m,
-        "t_min_s": cpa.t_s,
-        "horizontal_sep_m": cpa.horizontal_m,
-        "vertical_sep_m": cpa.vertical_m,
-        "nmac": metrics.cylinder_violated(rel, metrics.NMAC_HORIZONTAL_M, metrics.NMAC_VERTICAL_M),
-        "lowc": metrics.cylinder_violated(rel, metrics.WELL_CLEAR_HORIZONTAL_M, metrics.WELL_CLEAR_VERTICAL_M),
-        "maneuvered": bool(intervals),
-        "avoid_start_s": avoid_start,
-        "avoid_stop_s": avoid_stop,
-        "n_avoid_intervals": len(intervals),
-        "n_switches": metrics.count_mode_switches(log.mode),
-        "max_path_deviation_m": float(np.max(deviation)) if deviation.size else math.nan,
-        "time_to_rejoin_s": rejoin,
-        "max_roll_rad": float(np.max(np.abs(log.host_euler_rad[:, 0]))),
-        "max_sideslip_rad": float(np.max(np.abs(log.host_beta_rad))),
-        "airspeed_excursion_m_s": float(np.max(np.abs(log.host_airspeed_m_s - log.host_airspeed_m_s[0]))),
-        "flown_s": float(log.t_s[-1]) if log.t_s.size else 0.0,
-        **rate_tracking_error(log),
-    }
-
-
-def rate_tracking_error(log: EncounterLog) -> dict[str, float]:
-    """How well the host flew the SAA's rate commands (the paper assumes exactly): for every frame k with the SAA
-    active, the command held over the frame minus the body rate reached at its end, ``command[k] - [q, r][k + 1]``.
-    RMS and maximum over those frames, per axis and of the error vector's norm (rad/s); NaN without avoidance.
-    In bank mode the yaw command is a turn rate, not body r (docs/autopilot.md), so the yaw error there includes
-    the bank geometry, by design: it measures the departure from the paper's zero-roll rate model."""
-    names = ("rate_error_rms_rad_s", "rate_error_max_rad_s", "pitch_rate_error_rms_rad_s",
-             "yaw_rate_error_rms_rad_s")  # fmt: skip
-    active = np.asarray(log.saa_active[:-1], dtype=bool)
-    if not active.any():
-        return dict.fromkeys(names, math.nan)
-    err = log.command_rad_s[:-1][active] - log.host_rates_rad_s[1:, 1:3][active]
-    norm = np.hypot(err[:, 0], err[:, 1])
-    return {
-        "rate_error_rms_rad_s": float(np.sqrt(np.mean(norm**2))),
-        "rate_error_max_rad_s": float(np.max(norm)),
-        "pitch_rate_error_rms_rad_s": float(np.sqrt(np.mean(err[:, 0] ** 2))),
-        "yaw_rate_error_rms_rad_s": float(np.sqrt(np.mean(err[:, 1] ** 2))),
-    }
 
 
 class _Recorder:

@@ -1,5 +1,10 @@
 """Encounter metrics from logged trajectories: separation, NMAC, well clear, avoidance timing, path deviation.
 
+``Metrics`` is the one record of an encounter's results. Its fields say, in their metadata, how each is stored
+(an SQL column of the study store, or only in its JSON) and how the encounter report shows it; the store's
+columns, the CSV/Parquet export and the report rows are generated from it. ``compute_metrics`` fills it from an
+``EncounterLog``.
+
 Trajectories are logged at the SAA rate. Between two samples both aircraft are taken to fly straight at constant
 velocity, so the closest approach inside each interval is found in closed form instead of being missed by the
 sampling (at 40 m/s closure and 10 Hz the raw samples are 4 m apart).
@@ -7,9 +12,14 @@ sampling (at 40 m/s closure and 10 Hz the raw samples are 4 m apart).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+
+from study.encounter.log import EncounterLog
 
 FT_M = 0.3048
 NMAC_HORIZONTAL_M = 500 * FT_M  # near mid-air collision: closer than 500 ft horizontally ...
@@ -122,3 +132,135 @@ def time_to_rejoin_s(t_s: np.ndarray, deviation_m: np.ndarray, after_s: float, t
     if last_out == len(t) - 1:
         return float("nan")
     return float(t[last_out + 1] - after_s)
+
+
+def planned_path_deviation_m(log: EncounterLog) -> np.ndarray:
+    """The host's distance from its planned path at every frame. In wind the planned path drifts with the air
+    mass (``study.encounter.engine``), so the deviation is measured in the air-mass frame."""
+    host = log.host_position_ned_m
+    if np.any(log.wind_ned_m_s != 0.0):
+        host = host - log.t_s[:, None] * log.wind_ned_m_s
+    return path_deviation_m(host, log.path_origin_ned_m, log.path_direction_ned)
+
+
+# --- the metrics record -----------------------------------------------------------------------------------------
+
+
+def _metric(sql: str | None = None, label: str | None = None, kind: str = "", default: Any = math.nan):
+    """A ``Metrics`` field: ``sql`` its column type in the study store (None: in metrics_json only); ``label`` and
+    ``kind`` its row of the encounter report (kind picks the formatting: "m", "s", "deg", "m/s", "bool", "int",
+    "str"; no label: not in the report)."""
+    return field(default=default, metadata={"sql": sql, "label": label, "kind": kind})
+
+
+@dataclass
+class Metrics:
+    """What one encounter measured; SI units, NaN when a quantity does not apply (e.g. no avoidance)."""
+
+    min_separation_m: float = _metric("REAL", "minimum separation (m)", "m")
+    t_min_s: float = _metric("REAL", "time of minimum separation (s)", "s")
+    horizontal_sep_m: float = _metric("REAL", "horizontal separation at minimum (m)", "m")
+    vertical_sep_m: float = _metric("REAL", "vertical separation at minimum (m)", "m")
+    nmac: bool = _metric("INTEGER", "NMAC (500 ft / 100 ft)", "bool", False)
+    lowc: bool = _metric("INTEGER", "loss of well clear (2000 ft / 250 ft)", "bool", False)
+    maneuvered: bool = _metric("INTEGER", "manoeuvred", "bool", False)
+    avoid_start_s: float = _metric("REAL", "avoidance start (s)", "s")
+    avoid_stop_s: float = _metric("REAL", "avoidance stop (s)", "s")
+    n_avoid_intervals: int = _metric(None, "avoidance intervals", "int", 0)
+    n_switches: int = _metric("INTEGER", "AVOID <-> RETURN switches", "int", 0)
+    max_path_deviation_m: float = _metric("REAL", "max path deviation (m)", "m")
+    time_to_rejoin_s: float = _metric("REAL", "time to rejoin path after avoidance (s)", "s")
+    outcome: str = _metric("TEXT", "outcome", "str", "completed")  # study.encounter.engine.Outcome value
+    # assumption-violation metrics: how far the flight departed from the paper's model
+    max_roll_rad: float = _metric(None, "max |roll| (deg)", "deg")
+    max_sideslip_rad: float = _metric(None, "max |sideslip| (deg)", "deg")
+    airspeed_excursion_m_s: float = _metric(None, "max airspeed excursion (m/s)", "m/s")
+    flown_s: float = _metric(None, "time flown (s)", "s", 0.0)
+    rate_error_rms_rad_s: float = _metric()
+    rate_error_max_rad_s: float = _metric()
+    pitch_rate_error_rms_rad_s: float = _metric()
+    yaw_rate_error_rms_rad_s: float = _metric()
+
+    # Read like the plain dict it replaces (reports and stored JSON use the names).
+    def __getitem__(self, name: str) -> Any:
+        if name not in METRIC_NAMES:
+            raise KeyError(name)
+        return getattr(self, name)
+
+    def __setitem__(self, name: str, value: Any) -> None:
+        if name not in METRIC_NAMES:
+            raise KeyError(f"{name!r} is not a metric; metrics: {', '.join(METRIC_NAMES)}")
+        setattr(self, name, value)
+
+    def get(self, name: str, default: Any = None) -> Any:
+        return getattr(self, name) if name in METRIC_NAMES else default
+
+    def keys(self) -> tuple[str, ...]:
+        return METRIC_NAMES
+
+    def items(self):
+        return ((name, getattr(self, name)) for name in METRIC_NAMES)
+
+    def as_dict(self) -> dict[str, Any]:
+        return dict(self.items())
+
+
+METRIC_NAMES: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Metrics))
+# The study store's metric columns (name -> SQL type) and the encounter report's rows (name, label, kind), the
+# outcome first.
+METRIC_COLUMNS: dict[str, str] = {f.name: f.metadata["sql"] for f in dataclasses.fields(Metrics) if f.metadata["sql"]}
+REPORT_ROWS: tuple[tuple[str, str, str], ...] = tuple(sorted(
+    ((f.name, f.metadata["label"], f.metadata["kind"]) for f in dataclasses.fields(Metrics) if f.metadata["label"]),
+    key=lambda row: row[0] != "outcome"))
+
+
+def compute_metrics(log: EncounterLog, rejoin_tolerance_m: float = 10.0) -> Metrics:
+    """Every metric of one logged encounter (the outcome is the engine's: "completed" unless it says otherwise)."""
+    rel = log.intruder_position_ned_m - log.host_position_ned_m
+    cpa = closest_approach(log.t_s, rel)
+    intervals = avoidance_intervals(log.t_s, log.saa_active)
+    deviation = planned_path_deviation_m(log)
+    avoid_stop = intervals[-1][1] if intervals else math.nan
+    return Metrics(
+        min_separation_m=cpa.separation_m,
+        t_min_s=cpa.t_s,
+        horizontal_sep_m=cpa.horizontal_m,
+        vertical_sep_m=cpa.vertical_m,
+        nmac=cylinder_violated(rel, NMAC_HORIZONTAL_M, NMAC_VERTICAL_M),
+        lowc=cylinder_violated(rel, WELL_CLEAR_HORIZONTAL_M, WELL_CLEAR_VERTICAL_M),
+        maneuvered=bool(intervals),
+        avoid_start_s=intervals[0][0] if intervals else math.nan,
+        avoid_stop_s=avoid_stop,
+        n_avoid_intervals=len(intervals),
+        n_switches=count_mode_switches(log.mode),
+        max_path_deviation_m=float(np.max(deviation)) if deviation.size else math.nan,
+        time_to_rejoin_s=(
+            time_to_rejoin_s(log.t_s, deviation, avoid_stop, rejoin_tolerance_m) if intervals else math.nan
+        ),
+        max_roll_rad=float(np.max(np.abs(log.host_euler_rad[:, 0]))),
+        max_sideslip_rad=float(np.max(np.abs(log.host_beta_rad))),
+        airspeed_excursion_m_s=float(np.max(np.abs(log.host_airspeed_m_s - log.host_airspeed_m_s[0]))),
+        flown_s=float(log.t_s[-1]) if log.t_s.size else 0.0,
+        **rate_tracking_error(log),
+    )
+
+
+def rate_tracking_error(log: EncounterLog) -> dict[str, float]:
+    """How well the host flew the SAA's rate commands (the paper assumes exactly): for every frame k with the SAA
+    active, the command held over the frame minus the body rate reached at its end, ``command[k] - [q, r][k + 1]``.
+    RMS and maximum over those frames, per axis and of the error vector's norm (rad/s); NaN without avoidance.
+    In bank mode the yaw command is a turn rate, not body r (docs/autopilot.md), so the yaw error there includes
+    the bank geometry, by design: it measures the departure from the paper's zero-roll rate model."""
+    names = ("rate_error_rms_rad_s", "rate_error_max_rad_s", "pitch_rate_error_rms_rad_s",
+             "yaw_rate_error_rms_rad_s")  # fmt: skip
+    active = np.asarray(log.saa_active[:-1], dtype=bool)
+    if not active.any():
+        return dict.fromkeys(names, math.nan)
+    err = log.command_rad_s[:-1][active] - log.host_rates_rad_s[1:, 1:3][active]
+    norm = np.hypot(err[:, 0], err[:, 1])
+    return {
+        "rate_error_rms_rad_s": float(np.sqrt(np.mean(norm**2))),
+        "rate_error_max_rad_s": float(np.max(norm)),
+        "pitch_rate_error_rms_rad_s": float(np.sqrt(np.mean(err[:, 0] ** 2))),
+        "yaw_rate_error_rms_rad_s": float(np.sqrt(np.mean(err[:, 1] ** 2))),
+    }

@@ -18,18 +18,12 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
+from study.encounter.metrics import METRIC_NAMES
 from study.mc.arms import PIPELINE_KEYS, split_overrides
 from study.mc.sampling import aircraft_init
 
-# Every metric fly() returns; the runner stores them all (main ones as columns, see study.mc.store).
-METRICS = (
-    "min_separation_m", "t_min_s", "horizontal_sep_m", "vertical_sep_m", "nmac", "lowc", "maneuvered",
-    "avoid_start_s", "avoid_stop_s", "n_avoid_intervals", "n_switches", "max_path_deviation_m", "time_to_rejoin_s",
-    "outcome", "flown_s",
-    # assumption-violation metrics: how far the flight departed from the paper's model (study.encounter.engine)
-    "max_roll_rad", "max_sideslip_rad", "airspeed_excursion_m_s", "rate_error_rms_rad_s", "rate_error_max_rad_s",
-    "pitch_rate_error_rms_rad_s", "yaw_rate_error_rms_rad_s",
-)
+# Every metric fly() returns (the fields of study.encounter.metrics.Metrics); the runner stores them all.
+METRICS = METRIC_NAMES
 
 
 def saa_params(arm: dict[str, Any]):
@@ -75,6 +69,4 @@ def fly(record: dict[str, Any], arm: dict[str, Any], seed: int) -> dict[str, Any
     result = run_encounter(encounter_scenario(record, arm, seed), seed=seed)
     if result.outcome is Outcome.DIVERGED:
         raise result.failure
-    return {key: result.metrics[key] for key in METRICS} | {
-        k: v for k, v in result.metrics.items() if k not in METRICS
-    }
+    return result.metrics.as_dict()

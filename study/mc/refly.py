@@ -103,51 +103,32 @@ def mismatch_warning(result) -> str | None:
 
 
 # -- time series -------------------------------------------------------------------------------------------------
-# EncounterLog field -> column names of its components (units in the names; angles in the (azimuth, elevation)
-# bearing plane of docs/conventions). 1-D fields keep their own name.
-COMPONENTS = {
-    "host_position_ned_m": ("host_north_m", "host_east_m", "host_down_m"),
-    "intruder_position_ned_m": ("intruder_north_m", "intruder_east_m", "intruder_down_m"),
-    "host_euler_rad": ("host_roll_rad", "host_pitch_rad", "host_yaw_rad"),
-    "host_rates_rad_s": ("host_p_rad_s", "host_q_rad_s", "host_r_rad_s"),
-    "intruder_euler_rad": ("intruder_roll_rad", "intruder_pitch_rad", "intruder_yaw_rad"),
-    "true_bearing_rad": ("true_azimuth_rad", "true_elevation_rad"),
-    "detection_px": ("detection_u_px", "detection_v_px"),
-    "command_rad_s": ("command_pitch_rate_rad_s", "command_yaw_rate_rad_s"),
-    "saa_command_rad_s": ("saa_pitch_rate_command_rad_s", "saa_yaw_rate_command_rad_s"),
-    "envelope_centre_rad": ("envelope_centre_azimuth_rad", "envelope_centre_elevation_rad"),
-    "envelope_q_dot_rad_s": ("envelope_q_dot_azimuth_rad_s", "envelope_q_dot_elevation_rad_s"),
-    "nearest_point_rad": ("nearest_point_azimuth_rad", "nearest_point_elevation_rad"),
-    "de_dt_hat_rad_s": ("de_dt_hat_azimuth_rad_s", "de_dt_hat_elevation_rad_s"),
-}
-SCALARS = ("t_s", "host_airspeed_m_s", "host_alpha_rad", "host_beta_rad", "detection_false", "saa_active",
-           "envelope_radius_rad", "envelope_a_rad", "envelope_b_rad", "envelope_ellipse", "forward_in_envelope")
-
-
 def timeseries(result) -> pd.DataFrame:
     """One row per logged frame of an ``EncounterResult``: time, both aircraft's positions and attitudes, the
     host's rates, air data and surfaces, the true bearing, detections, SAA mode, commands and envelope; plus
     ``separation_m`` (3-D, at the frame) and ``path_deviation_m``. The run's ids (``extra``) lead each row."""
     from study.encounter import metrics
+    from study.encounter.log import series_fields
 
     log = result.log
     cols: dict[str, Any] = {}
     for key in ("run_id", "encounter_index", "arm"):
         if key in result.extra:
             cols[key] = result.extra[key]
+    scalars, vectors, texts = series_fields()  # the columns, from EncounterLog's field metadata
     cols["t_s"] = np.asarray(log.t_s, dtype=float)
     n = cols["t_s"].shape[0]
-    for name in SCALARS[1:]:
+    for name in scalars[1:]:
         cols[name] = np.asarray(getattr(log, name))
-    for name, labels in COMPONENTS.items():
+    for name, labels in vectors.items():
         values = np.asarray(getattr(log, name), dtype=float).reshape(n, len(labels))
         for j, label in enumerate(labels):
             cols[label] = values[:, j]
-    cols["mode"] = list(log.mode)
+    for name in texts:
+        cols[name] = list(getattr(log, name))
     for name, values in sorted(log.surfaces.items()):
         cols[f"surface_{name}"] = np.asarray(values, dtype=float)
     rel = np.asarray(log.intruder_position_ned_m, dtype=float) - np.asarray(log.host_position_ned_m, dtype=float)
     cols["separation_m"] = np.linalg.norm(rel, axis=1)
-    cols["path_deviation_m"] = metrics.path_deviation_m(log.host_position_ned_m, log.path_origin_ned_m,
-                                                        log.path_direction_ned)
+    cols["path_deviation_m"] = metrics.planned_path_deviation_m(log)  # the stored metric's, wind included
     return pd.DataFrame(cols)

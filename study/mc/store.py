@@ -28,24 +28,9 @@ from typing import Any
 
 import pandas as pd
 
-SCHEMA_VERSION = 1
+from study.encounter.metrics import METRIC_COLUMNS  # main metrics kept as columns (name -> SQL type)
 
-# Main metrics kept as columns (name -> SQL type); every metric is also in metrics_json.
-METRIC_COLUMNS = {
-    "min_separation_m": "REAL",
-    "t_min_s": "REAL",
-    "horizontal_sep_m": "REAL",
-    "vertical_sep_m": "REAL",
-    "nmac": "INTEGER",
-    "lowc": "INTEGER",
-    "maneuvered": "INTEGER",
-    "avoid_start_s": "REAL",
-    "avoid_stop_s": "REAL",
-    "n_switches": "INTEGER",
-    "max_path_deviation_m": "REAL",
-    "time_to_rejoin_s": "REAL",
-    "outcome": "TEXT",
-}
+SCHEMA_VERSION = 1
 
 _SCHEMA = f"""
 CREATE TABLE IF NOT EXISTS study (
