@@ -122,11 +122,7 @@ def make_logic(scenario: Scenario, camera: PinholeCamera):
 def fly_straight(vehicle: Vehicle, init: AircraftInit) -> None:
     """The intruder's behaviour "straight": hold the line it starts on (its own autopilot in JSBSim; zero rates,
     exactly straight, in the kinematic model)."""
-    hold_line = getattr(vehicle, "hold_line", None)
-    if hold_line is None:
-        vehicle.command_rates(0.0, 0.0)
-        return
-    hold_line(
+    vehicle.hold_line(
         heading_rad=init.heading_rad,
         altitude_m=-init.position_ned_m[2],
         airspeed_m_s=init.airspeed_m_s,
@@ -185,7 +181,7 @@ def run_encounter(scenario: Scenario, saa_enabled: bool | None = None, seed: int
     try:
         hs, ist = host.state(), intruder.state()
         for k in range(n_frames):
-            t = k * dt
+            t = host.time_s  # the aircraft's clock: k frames of dt, summed exactly
             # The planned path and the intruder's line move with the air mass (nothing changes in calm air).
             hs_air = air_mass_state(hs, wind, t) if windy else hs
             det = sensor.frame(t, hs, ist.position_ned_m, scenario.intruder_span_m)
@@ -292,10 +288,8 @@ class _Recorder:
             self.mode.append(cmd.mode.name)
         else:
             self.mode.append("OFF")
-        controls = getattr(host, "controls", None)
-        if controls is not None:
-            for name, value in controls().items():
-                self.surfaces.setdefault(name, [math.nan] * k).append(value)
+        for name, value in host.controls().items():
+            self.surfaces.setdefault(name, [math.nan] * k).append(value)
         self.n = k + 1
 
     def add_stress(self, k, bearing, range_m, intruder_cmd) -> None:

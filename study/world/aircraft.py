@@ -21,6 +21,7 @@ import tempfile
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
+from fractions import Fraction
 from pathlib import Path
 
 import jsbsim
@@ -157,6 +158,7 @@ class JSBSimAircraft:
         self.trim: TrimPoint | None = None
         self._hold: LineHold | None = None
         self._t0_s = 0.0
+        self._clock = Fraction(0)  # seconds flown since the reset, exact (time_s)
         self._stall_s = 0.0
         self._steps = 0  # JSBSim steps since the last reset
         self._last_check_s = 0.0
@@ -241,6 +243,7 @@ class JSBSimAircraft:
         self._steps = 0
         self._last_check_s = 0.0
         self._t0_s = self.io.read(P.SIM_TIME)
+        self._clock = Fraction(0)
         self.reset_time_s = time.perf_counter() - t0
         return self.state()
 
@@ -276,7 +279,7 @@ class JSBSimAircraft:
         point = self.state().position_ned_m if through_ned_m is None else np.asarray(through_ned_m, dtype=float)
         line = Line(point.copy(), heading_rad, altitude_m, speed, flight_path_rad)
         if self.guidance is None or self._steps % GUIDANCE_STEPS:
-            self._hold = make_line_hold(self, line)
+            self._hold = make_line_hold(self.autopilot, self.io, self.trim, line)
             return
         # The RateLineHold law, flown by the XML system: written here for the first 0.1 s, then in JSBSim.
         follower = PathFollower(StraightPath((point[0], point[1], -altitude_m), heading_rad, flight_path_rad))
@@ -325,6 +328,12 @@ class JSBSimAircraft:
         self._require_autopilot().set_airspeed_hold(enabled, airspeed_m_s)
 
     # --- Vehicle protocol ---
+    @property
+    def time_s(self) -> float:
+        """Seconds flown since the reset: the exact sum of the durations advanced (each a whole number of physics
+        steps in an encounter; one that is not counts as the steps flown), so 400 frames of 0.1 s read 40.0."""
+        return float(self._clock)
+
     def command_rates(self, pitch_rate_rad_s: float, yaw_rate_rad_s: float) -> None:
         """Body pitch-rate and yaw-rate command (rad/s), held until the next call; see docs/autopilot.md for the
         meaning in bank mode (pitch: flight-path rate; yaw: turn rate)."""
@@ -357,6 +366,8 @@ class JSBSimAircraft:
             if self._steps % self._check_steps == 0 or done == n_steps:
                 sample = self._read_sample()
                 self._check(sample)
+        asked, flown = Fraction(duration_s), Fraction(n_steps) / Fraction(self.rate_hz)
+        self._clock += asked if abs(asked - flown) * Fraction(self.rate_hz) < Fraction(1, 10**6) else flown
         return self._state_from(sample or self._read_sample())
 
     def state(self) -> AircraftState:

@@ -12,16 +12,13 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
 from study.world import properties as P
 from study.world.guidance import PathFollower, StraightPath
 from study.world.state import AircraftState
-
-if TYPE_CHECKING:
-    from study.world.aircraft import JSBSimAircraft
 
 
 class TurnMode(enum.StrEnum):
@@ -112,15 +109,15 @@ class LineHold(Protocol):
 class RateLineHold:
     """Outer loop for a model with the rate autopilot: ``study.world.guidance`` path following -> rate commands."""
 
-    def __init__(self, aircraft: JSBSimAircraft, line: Line):
-        self.aircraft = aircraft
+    def __init__(self, autopilot: RateAutopilot, line: Line):
+        self.autopilot = autopilot
         self.line = line
         point = np.array([line.point_ned_m[0], line.point_ned_m[1], -line.altitude_m])
         self.follower = PathFollower(StraightPath(point, line.heading_rad, line.flight_path_rad))
-        aircraft._require_autopilot().set_airspeed_hold(True, line.airspeed_m_s)
+        autopilot.set_airspeed_hold(True, line.airspeed_m_s)
 
     def update(self, state: AircraftState) -> None:
-        self.aircraft._require_autopilot().command_rates(*self.follower.command(state))
+        self.autopilot.command_rates(*self.follower.command(state))
 
 
 class SurfaceLineHold:
@@ -139,10 +136,10 @@ class SurfaceLineHold:
     K_THR_PER_M_S, KI_THR_PER_M = 0.05, 0.01
     DT_S = 0.1
 
-    def __init__(self, aircraft: JSBSimAircraft, line: Line):
-        self.aircraft = aircraft
+    def __init__(self, io: P.PropertyIO, trim: Any, line: Line):
+        """``io``: the aircraft's property access; ``trim``: its ``study.world.aircraft.TrimPoint`` (or None)."""
+        self.io = io
         self.line = line
-        trim = aircraft.trim
         self.pitch_trim_rad = trim.pitch_rad if trim else 0.0
         self.throttle_trim = trim.throttle_norm if trim else 0.6
         self.aileron_trim = trim.aileron_norm if trim else 0.0  # c172p's FCS adds pitch trim itself, not roll
@@ -150,7 +147,7 @@ class SurfaceLineHold:
         self.speed_int_m = 0.0
 
     def update(self, state: AircraftState) -> None:
-        io, line = self.aircraft.io, self.line
+        io, line = self.io, self.line
         v = state.velocity_ned_m_s
         course = math.atan2(v[1], v[0])
         course_err = wrap_pi(line.course_command_rad(state.position_ned_m, capture_m=500.0) - course)
@@ -170,8 +167,9 @@ class SurfaceLineHold:
         io.write(P.THROTTLE_CMD, float(np.clip(throttle, 0.0, 1.0)))
 
 
-def make_line_hold(aircraft: JSBSimAircraft, line: Line) -> LineHold:
-    """Rate-autopilot outer loop if the model has the autopilot, else the c172p surface loop."""
-    if aircraft.autopilot is not None:
-        return RateLineHold(aircraft, line)
-    return SurfaceLineHold(aircraft, line)
+def make_line_hold(autopilot: RateAutopilot | None, io: P.PropertyIO, trim: Any, line: Line) -> LineHold:
+    """Rate-autopilot outer loop if the model has the autopilot, else the c172p surface loop (``trim``: the
+    aircraft's ``TrimPoint`` or None)."""
+    if autopilot is not None:
+        return RateLineHold(autopilot, line)
+    return SurfaceLineHold(io, trim, line)

@@ -18,6 +18,7 @@ and in body axes, includes it. Turbulence is not modelled (``study.encounter.sce
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 
 import numpy as np
 
@@ -67,7 +68,7 @@ class KinematicAircraft:
         self.max_step_s = float(max_step_s)
         # With zero alpha and beta the pitch is the flight-path angle and the heading the course.
         self._x = np.array([*pos, init.flight_path_rad, init.heading_rad], dtype=float)
-        self._t_s = 0.0
+        self._clock = Fraction(0)  # seconds flown, exact: 400 frames of 0.1 s read 40.0
         self._q = 0.0
         self._r = 0.0
 
@@ -94,8 +95,21 @@ class KinematicAircraft:
             raise ValueError(f"{self.name}: pitch reached {math.degrees(x[3]):.1f} deg; zero-roll kinematics break")
         x[4] = (x[4] + math.pi) % (2.0 * math.pi) - math.pi
         self._x = x
-        self._t_s += duration_s
+        self._clock += Fraction(duration_s)
         return self.state()
+
+    @property
+    def time_s(self) -> float:
+        """Seconds flown since the start: the exact sum of the durations advanced."""
+        return float(self._clock)
+
+    def hold_line(self, **_line) -> None:
+        """Hold the line the aircraft is on: with zero rates it flies exactly straight (the kinematic intruder)."""
+        self.command_rates(0.0, 0.0)
+
+    def controls(self) -> dict[str, float]:
+        """No control surfaces: the rates are flown exactly."""
+        return {}
 
     def state(self) -> AircraftState:
         pitch, yaw = float(self._x[3]), float(self._x[4])
@@ -107,7 +121,7 @@ class KinematicAircraft:
             velocity_ned = velocity_ned + self.wind_ned_m_s
             velocity_body = velocity_body + rotation_body_from_ned(0.0, pitch, yaw) @ self.wind_ned_m_s
         return AircraftState(
-            t_s=self._t_s,
+            t_s=self.time_s,
             position_ned_m=self._x[:3].copy(),
             velocity_ned_m_s=velocity_ned,
             velocity_body_m_s=velocity_body,

@@ -51,12 +51,30 @@ def wing_span_m(aircraft: str) -> float:
 
 
 class Vehicle(Protocol):
-    """A flying aircraft that takes body-rate commands (held until the next call)."""
+    """A flying aircraft that takes body-rate commands (held until the next call): what the encounter engine uses.
+
+    ``time_s`` is the aircraft's clock, the one the engine reads (it keeps none of its own). ``hold_line`` flies the
+    straight line the aircraft starts on until the next ``command_rates`` (the paper's straight intruder);
+    ``controls`` gives the control-surface positions for the log (empty for a model without surfaces)."""
 
     name: str
+
+    @property
+    def time_s(self) -> float: ...
 
     def state(self) -> AircraftState: ...
 
     def command_rates(self, pitch_rate_rad_s: float, yaw_rate_rad_s: float) -> None: ...
 
     def advance(self, duration_s: float) -> AircraftState: ...
+
+    def hold_line(
+        self,
+        heading_rad: float,
+        altitude_m: float,
+        airspeed_m_s: float | None = None,
+        through_ned_m: tuple[float, float, float] | None = None,
+        flight_path_rad: float = 0.0,
+    ) -> None: ...
+
+    def controls(self) -> dict[str, float]: ...
