@@ -49,6 +49,17 @@ import math
 import numpy as np
 
 
+def wrap_pi(angle_rad: float) -> float:
+    """The angle wrapped to [-pi, pi) by floor modulo: the one wrap of every heading, course and bearing error."""
+    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def remainder_pi(angle_rad: float) -> float:
+    """The angle wrapped to (-pi, pi] by the exact IEEE remainder (the sampled encounter geometry's convention)."""
+    a = math.remainder(angle_rad, 2 * math.pi)
+    return math.pi if a == -math.pi else a
+
+
 def body_from_ned_rows(roll_rad: float, pitch_rad: float, yaw_rad: float) -> tuple[tuple[float, float, float], ...]:
     """The three rows of ``R_bn`` (3-2-1 Euler angles) as floats: for rotating one vector without an array."""
     cr, sr = math.cos(roll_rad), math.sin(roll_rad)

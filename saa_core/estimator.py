@@ -29,6 +29,7 @@ from filterpy.kalman import predict as kf_predict
 from filterpy.kalman import update as kf_update
 
 from saa_core.controllers import design_range_m
+from saa_core.conventions import wrap_pi
 from saa_core.kinematics import l_v_times, l_w_times, trig
 from saa_core.params import SAAParams
 from saa_core.types import Bearing, OwnState
@@ -39,10 +40,6 @@ _MAX_ABS_ELEVATION_RAD = math.radians(89.0)  # keeps L_w finite if a prediction 
 # Frame intervals t_k - t_{k-1} of k * dt frame times take about a dozen distinct values (the last bits differ);
 # the transition matrices are kept per exact interval, and the cache is bounded for irregular callers.
 _MAX_CACHED_STEPS = 64
-
-
-def _wrap(angle_rad: float) -> float:
-    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def _clip_elevation(el_rad: float) -> float:
@@ -129,7 +126,7 @@ class BearingEstimator:
         f, b, q = self._matrices(dt_s)
         u = l_w_times(*trig(float(x[0]), _clip_elevation(float(x[1]))), q_rate, r_rate)
         x, self._p = kf_predict(x, self._p, F=f, Q=q, u=np.array(u), B=b)
-        x[0] = _wrap(float(x[0]))
+        x[0] = wrap_pi(float(x[0]))
         self._x = x
 
     def step(
@@ -167,7 +164,7 @@ class BearingEstimator:
         if valid:
             x, p = self._x, self._p
             x0, x1 = float(x[0]), float(x[1])
-            y0 = _wrap(bearing.azimuth_rad - x0)
+            y0 = wrap_pi(bearing.azimuth_rad - x0)
             y1 = bearing.elevation_rad - x1
             # Squared Mahalanobis distance with S = H P H^T + R, the 2x2 inverse written out.
             r = self._r[0, 0]

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from saa_core.conventions import wrap_pi
 from study.world.guidance import PathFollower, StraightPath
 from study.world.state import AircraftState
 from study.world.vehicle import AircraftInit
@@ -92,10 +93,6 @@ def air_mass_state(state: AircraftState, wind_ned_m_s: np.ndarray, t_s: float) -
     )
 
 
-def _wrap(angle_rad: float) -> float:
-    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
-
-
 def intercept_direction(relative_ned_m: np.ndarray, target_velocity_ned_m_s: np.ndarray, speed_m_s: float):
     """Direction to fly at ``speed_m_s`` to meet a constant-velocity target at ``relative_ned_m`` (lead pursuit);
     the line of sight when no intercept exists."""
@@ -145,7 +142,7 @@ class IntruderGuidance:
             # feed-forward of the turn rate plus feedback on the course, so that the track (not only the nose)
             # turns at the commanded rate: a skidding 6-DOF intruder's velocity lags its heading
             course_ref = self.start_course_rad + m.turn_rate_rad_s * (t_s - self.started_s)
-            turn = m.turn_rate_rad_s + COURSE_GAIN_1_S * _wrap(course_ref - chi)
+            turn = m.turn_rate_rad_s + COURSE_GAIN_1_S * wrap_pi(course_ref - chi)
             pitch = FLIGHT_PATH_GAIN_1_S * (self.initial_flight_path_rad - gamma)
             yaw = turn if self.bank_turns else turn * math.cos(intruder.pitch_rad)
         elif self.behaviour is Behaviour.CLIMBING:
@@ -160,7 +157,7 @@ class IntruderGuidance:
             gamma_d = float(np.clip(math.atan2(-aim[2], math.hypot(aim[0], aim[1])),
                                     -MAX_FLIGHT_PATH_RAD, MAX_FLIGHT_PATH_RAD))
             pitch = FLIGHT_PATH_GAIN_1_S * (gamma_d - gamma)
-            yaw = COURSE_GAIN_1_S * _wrap(chi_d - chi) * math.cos(intruder.pitch_rad)
+            yaw = COURSE_GAIN_1_S * wrap_pi(chi_d - chi) * math.cos(intruder.pitch_rad)
         lim = m.max_turn_rate_rad_s
         if self.behaviour is not Behaviour.TURNING:  # a commanded turn is flown as asked; the steering laws saturate
             yaw = float(np.clip(yaw, -lim, lim))

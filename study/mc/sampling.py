@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from saa_core.conventions import remainder_pi
 from study.mc.studyfile import Study
 from study.world.vehicle import AircraftInit
 
@@ -52,12 +53,6 @@ def encounter_seed_sequence(study_seed: int, index: int) -> np.random.SeedSequen
 
 def is_non_threatening(index: int, fraction: float) -> bool:
     return math.floor((index + 1) * fraction) > math.floor(index * fraction)
-
-
-def wrap_pi(angle_rad: float) -> float:
-    """Angle wrapped to (-pi, pi]."""
-    a = math.remainder(angle_rad, 2 * math.pi)
-    return math.pi if a == -math.pi else a
 
 
 def _velocity(speed_m_s: float, heading_rad: float, flight_path_rad: float) -> np.ndarray:
@@ -145,7 +140,7 @@ def _try_geometry(study: Study, laws: dict[str, Any], rng: np.random.Generator) 
     host = AircraftInit(
         aircraft=h["aircraft"].sample(rng),
         position_ned_m=tuple(float(p.sample(rng)) for p in h["position_ned_m"]),
-        heading_rad=wrap_pi(float(h["heading_rad"].sample(rng))),
+        heading_rad=remainder_pi(float(h["heading_rad"].sample(rng))),
         flight_path_rad=float(h["flight_path_rad"].sample(rng)),
         airspeed_m_s=float(h["airspeed_m_s"].sample(rng)),
     )
@@ -160,13 +155,13 @@ def _try_geometry(study: Study, laws: dict[str, Any], rng: np.random.Generator) 
     gamma_i = math.asin(climb_i / speed_i)
     v_h = host.velocity_ned_m_s()
     if "relative_heading_rad" in laws:
-        heading_i = wrap_pi(host.heading_rad + float(_draw(rng, laws, "relative_heading_rad")))
+        heading_i = remainder_pi(host.heading_rad + float(_draw(rng, laws, "relative_heading_rad")))
     else:
         bearing = float(_draw(rng, laws, "approach_bearing_rad"))
         heading = _intruder_heading_from_bearing(v_h, host.heading_rad, bearing, speed_i * math.cos(gamma_i))
         if heading is None:
             return None
-        heading_i = wrap_pi(heading)
+        heading_i = remainder_pi(heading)
     v_i = _velocity(speed_i, heading_i, gamma_i)
     v_rel = v_i - v_h
     w = v_rel[:2]
@@ -183,15 +178,15 @@ def _try_geometry(study: Study, laws: dict[str, Any], rng: np.random.Generator) 
         "miss_horizontal_m": miss_h,
         "miss_vertical_m": miss_v,
         "time_to_cpa_s": t_cpa,
-        "relative_heading_rad": wrap_pi(heading_i - host.heading_rad),
-        "approach_bearing_rad": wrap_pi(math.atan2(-w[1], -w[0]) - host.heading_rad),
+        "relative_heading_rad": remainder_pi(heading_i - host.heading_rad),
+        "approach_bearing_rad": remainder_pi(math.atan2(-w[1], -w[0]) - host.heading_rad),
         "intruder_aircraft": intruder_aircraft,
         "intruder_airspeed_m_s": speed_i,
         "intruder_vertical_rate_m_s": climb_i,
         "host_airspeed_m_s": host.airspeed_m_s,
         "horizontal_closing_speed_m_s": w_norm,
         "initial_range_m": float(np.linalg.norm(r0)),
-        "initial_bearing_rad": wrap_pi(math.atan2(r0[1], r0[0]) - host.heading_rad),
+        "initial_bearing_rad": remainder_pi(math.atan2(r0[1], r0[0]) - host.heading_rad),
     }
     return {"geometry": geometry, "host": _init_dict(host), "intruder": _init_dict(intruder)}
 

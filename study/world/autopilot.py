@@ -16,6 +16,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from saa_core.conventions import wrap_pi
 from study.world import properties as P
 from study.world.guidance import PathFollower, StraightPath
 from study.world.state import AircraftState
@@ -69,10 +70,6 @@ class RateAutopilot:
                 raise ValueError(f"non-finite airspeed command {airspeed_m_s}")
             self.io.write(P.AP_AIRSPEED_CMD, airspeed_m_s)
         self.io.write(P.AP_AIRSPEED_HOLD, 1.0 if enabled else 0.0)
-
-
-def wrap_pi(angle_rad: float) -> float:
-    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,7 @@ import math
 
 import numpy as np
 
+from saa_core.conventions import wrap_pi
 from study.world.state import AircraftState
 
 
@@ -39,10 +40,6 @@ def _positive(name: str, value) -> float:
     if not (math.isfinite(x) and x > 0.0):
         raise ValueError(f"{name} must be positive and finite, got {value!r}")
     return x
-
-
-def _wrap(angle_rad: float) -> float:
-    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
 
 
 class WaypointPath:
@@ -159,7 +156,7 @@ class PathFollower:
         gamma_d = math.atan2(-to_carrot[2], math.hypot(to_carrot[0], to_carrot[1]))
         chi = math.atan2(v[1], v[0])
         gamma = math.atan2(-v[2], ground)
-        yaw_rate = self.course_gain_1_s * _wrap(chi_d - chi) * math.cos(state.pitch_rad)
+        yaw_rate = self.course_gain_1_s * wrap_pi(chi_d - chi) * math.cos(state.pitch_rad)
         pitch_rate = self.flight_path_gain_1_s * (gamma_d - gamma)
         return (
             float(np.clip(pitch_rate, -self.pitch_rate_limit_rad_s, self.pitch_rate_limit_rad_s)),

@@ -22,7 +22,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from saa_core.conventions import rotation_body_from_ned
+from saa_core.conventions import rotation_body_from_ned, wrap_pi
 from study.world.state import AircraftState
 from study.world.vehicle import AircraftInit
 
@@ -93,7 +93,7 @@ class KinematicAircraft:
             x = x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         if abs(x[3]) >= math.radians(85.0):
             raise ValueError(f"{self.name}: pitch reached {math.degrees(x[3]):.1f} deg; zero-roll kinematics break")
-        x[4] = (x[4] + math.pi) % (2.0 * math.pi) - math.pi
+        x[4] = wrap_pi(x[4])
         self._x = x
         self._clock += Fraction(duration_s)
         return self.state()
