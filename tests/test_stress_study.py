@@ -1,5 +1,6 @@
 """The stress study: verdict rules on known counts, the shipped study file, and its reduced form end to end."""
 
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -7,7 +8,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from study.mc.stress import REFERENCE, TWIN, split_name, thresholds, verdict_table, verdicts
+from study.mc.stress import REFERENCE, TWIN, Axis, axes_of, stored_axes, thresholds, verdict_table, verdicts
 from study.mc.studyfile import load_study
 
 STRESS = Path(__file__).resolve().parent.parent / "study" / "studies" / "stress.toml"
@@ -39,14 +40,16 @@ def test_verdicts_on_known_counts():
         (3, "noise: 5 px", [i < 40 for i in range(N)]),  # 50 %: worse than the reference, better than unequipped
         (4, "noise: 9 px", [True] * N),  # 100 %: no benefit
     ])
-    table = verdict_table(verdicts(df, n_boot=4000)).set_index("arm")
+    axes = {f"noise: {n} px": Axis("noise", float(n)) for n in (1, 5, 9)}
+    table = verdict_table(verdicts(df, axes, n_boot=4000)).set_index("arm")
     assert table.loc[REFERENCE, "verdict"] == "holds"
     assert table.loc["noise: 1 px", "verdict"] == "holds"
     assert table.loc["noise: 5 px", "verdict"] == "degrades"
     assert table.loc["noise: 9 px", "verdict"] == "breaks"
     assert table.loc["noise: 5 px", "rr_unequipped"] == pytest.approx(0.5)
     assert table.loc["noise: 5 px", "rr_reference"] == pytest.approx(5.0)  # 40 / 8, paired
-    assert thresholds(verdicts(df, n_boot=1000)) == {}  # "noise" has no reference value: no axis
+    assert table.loc["noise: 5 px", "value"] == "5 px" and table.loc["noise: 5 px", "value_number"] == 5.0
+    assert thresholds(verdicts(df, axes, n_boot=1000)) == {}  # "noise" has no reference value: no axis
 
 
 def test_changed_world_is_compared_with_its_own_unequipped_twin():
@@ -58,7 +61,8 @@ def test_changed_world_is_compared_with_its_own_unequipped_twin():
         (4, "intruder: gone", [False] * N),
         (5, f"intruder: gone{TWIN}", [False] * N, False),
     ])
-    table = verdict_table(verdicts(df, n_boot=2000)).set_index("arm")
+    axes = {"intruder: turning": Axis("intruder", "turning"), "intruder: gone": Axis("intruder", "gone")}
+    table = verdict_table(verdicts(df, axes, n_boot=2000)).set_index("arm")
     assert table.loc["intruder: turning", "rr_unequipped"] == pytest.approx(0.5)  # 5 / 10, not 5 / 80
     assert table.loc["intruder: gone", "verdict"] == "n/a"
     assert f"intruder: turning{TWIN}" not in table.index  # twins are baselines, not verdicts
@@ -71,32 +75,47 @@ def test_thresholds_start_from_the_paper_value():
         (2, "latency: 0.2 s", [i < 9 for i in range(N)]),
         (3, "latency: 0.5 s", [True] * N),
     ])
-    assert thresholds(verdicts(df, n_boot=1000)) == {"latency": "holds at 0.2 s -> breaks at 0.5 s"}
+    axes = {"latency: 0.2 s": Axis("latency", 0.2), "latency: 0.5 s": Axis("latency", 0.5)}
+    assert thresholds(verdicts(df, axes, n_boot=1000)) == {"latency": "holds at 0.2 s -> breaks at 0.5 s"}
 
 
-def test_split_name():
-    assert split_name("range: d_min 50 m") == ("range", "d_min 50 m")
-    assert split_name("paper") == ("paper", "paper")
+def test_the_axis_is_read_from_the_arm_not_from_its_name():
+    df = _frame([
+        (0, "unequipped", UNEQUIPPED, False),
+        (1, REFERENCE, [i < 8 for i in range(N)]),
+        (2, "slow camera", [i < 40 for i in range(N)]),
+    ])
+    (paper, slow) = verdicts(df, {"slow camera": Axis("frame rate", 5.0)}, n_boot=500)
+    assert (slow.dimension, slow.value, slow.value_number) == ("frame rate", "slow camera", 5.0)
+    assert (paper.dimension, paper.value) == (REFERENCE, REFERENCE) and math.isnan(paper.value_number)
 
 
 def test_shipped_stress_study_has_every_dimension_and_twins():
     study = load_study(STRESS)
     names = [a["name"] for a in study.arms]
     assert REFERENCE in names and names[0] == "unequipped"
-    dimensions = {split_name(n)[0] for n in names if ":" in n}
+    axes = axes_of(study.arms)
+    dimensions = {axis.dimension for axis in axes.values()}
     for needed in ("turn", "speed", "range", "pixel noise", "detection range", "false alarms", "dropouts",
                    "latency", "frame rate", "lens", "intruder", "atmosphere", "baseline"):
         assert needed in dimensions, needed
     for arm in study.arms:
+        stressed = arm["saa_enabled"] and arm["name"] not in ("unequipped", REFERENCE)
+        assert ("dimension" in arm) == stressed, arm["name"]
+        if stressed:  # the label agrees with the explicit axis
+            assert arm["name"].startswith(f"{arm['dimension']}: "), arm["name"]
+            value = arm["value"]
+            assert isinstance(value, str) or f"{value:g}" in arm["name"], arm["name"]
         if arm["name"].startswith(("intruder:", "atmosphere:")) and arm["saa_enabled"]:
             twin = next(a for a in study.arms if a["name"] == arm["name"] + TWIN)
             assert not twin["saa_enabled"] and twin["overrides"] == arm["overrides"]
 
 
-def test_reduced_stress_study_runs_and_reports(tmp_path):
-    """CI's reduced form: 2 encounters x every arm through the real runner, then the stress report."""
+def _fly_and_report(tmp_path, study_path: Path) -> None:
+    """2 encounters x every arm of the study through the real runner, then the stress report: one verdict page, one
+    page per dimension, the host-speed page and the violations page."""
     out = tmp_path / "stress.sqlite"
-    run = [sys.executable, "-m", "study.cli", "mc", str(STRESS), "--out", str(out), "--encounters", "2",
+    run = [sys.executable, "-m", "study.cli", "mc", str(study_path), "--out", str(out), "--encounters", "2",
            "--workers", "2", "--no-progress"]
     subprocess.run(run, check=True, capture_output=True, text=True, timeout=600)
     pdf = tmp_path / "stress.pdf"
@@ -104,6 +123,26 @@ def test_reduced_stress_study_runs_and_reports(tmp_path):
               "--n-boot", "500"]
     subprocess.run(report, check=True, capture_output=True, text=True, timeout=600)
     pages = pdf.read_bytes().count(b"/Type /Page") - pdf.read_bytes().count(b"/Type /Pages")
-    study = load_study(STRESS)
-    dimensions = {split_name(a["name"])[0] for a in study.arms if ":" in a["name"]}
+    dimensions = {axis.dimension for axis in stored_axes(out).values()}
+    assert dimensions == {axis.dimension for axis in axes_of(load_study(study_path).arms).values()}
     assert pages == 1 + len(dimensions) + 2  # verdicts, one per dimension, host speed, violations
+
+
+# The reduced form run by default: the reference, a numeric axis, a kind, and a changed world with its twin.
+REDUCED_ARMS = ("paper", "turn: bank", "latency: 0.2 s", "latency: 0.5 s", "atmosphere: crosswind 8 m/s",
+                f"atmosphere: crosswind 8 m/s{TWIN}")
+
+
+def test_reduced_stress_study_runs_and_reports(tmp_path):
+    head, *arms = STRESS.read_text().split("\n[[arm]]")
+    kept = [a for a in arms if any(f'name = "{name}"' in a for name in REDUCED_ARMS)]
+    assert len(kept) == len(REDUCED_ARMS)
+    reduced = tmp_path / "stress-reduced.toml"
+    reduced.write_text(head + "".join(f"\n[[arm]]{a}" for a in kept))
+    _fly_and_report(tmp_path, reduced)
+
+
+@pytest.mark.slow
+def test_full_stress_study_runs_and_reports(tmp_path):
+    """CI's long form: 2 encounters x all 38 arms (about 2.5 minutes on 2 cores)."""
+    _fly_and_report(tmp_path, STRESS)

@@ -8,7 +8,8 @@ Arm 0 is always ``unequipped`` (SAA off). The equipped arms come from, in this o
                                      mode = "sample": n_arms draws of the distributions in [sweep.parameters]
 
 With none of ``[[arm]]`` and ``[sweep]`` there is one equipped arm, ``equipped``, with the base overrides.
-An arm is a plain dict ``{"arm_id", "name", "saa_enabled", "overrides"}`` (JSON-serialisable).
+An arm is a plain dict ``{"arm_id", "name", "saa_enabled", "overrides"}`` (JSON-serialisable), plus ``"dimension"``
+and ``"value"`` when the [[arm]] gives them (a stress study, ``study.mc.stress``).
 """
 
 from __future__ import annotations
@@ -23,6 +24,8 @@ from study.encounter import schema
 from study.mc.distributions import DistributionError, parse_distribution
 
 UNEQUIPPED = "unequipped"
+# The fields of an explicit [[arm]]; dimension and value place it in a stress study (study.mc.stress).
+ARM_FIELDS = ("name", "overrides", "saa_enabled", "dimension", "value")
 _SWEEP_SEED_KEY = 2**40  # spawn key of the sweep's random stream; encounter keys are the indices (< 1e7)
 
 
@@ -151,15 +154,16 @@ def parse_arms(source: str, data: dict[str, Any], study_seed: int) -> list[dict[
         base.update(_check_overrides(f"{source}: [{table}]", _flatten(table, raw)))
 
     named: list[tuple[str, dict[str, Any]]] = []
+    axes: dict[str, dict[str, Any]] = {}  # explicit arms: their stress dimension and value, if given
     unequipped: set[str] = set()  # explicit arms flown with the SAA off (an unequipped twin of a changed world)
     explicit = data.get("arm", [])
     if not isinstance(explicit, list):
         raise ValueError(f"{source}: [[arm]] must be an array of tables (write [[arm]], not [arm])")
     for k, arm in enumerate(explicit):
         where = f"{source}: [[arm]] #{k + 1}"
-        unknown = sorted(set(arm) - {"name", "overrides", "saa_enabled"})
+        unknown = sorted(set(arm) - set(ARM_FIELDS))
         if unknown:
-            raise ValueError(f"{where}: unknown field(s) {unknown}; allowed ['name', 'overrides', 'saa_enabled']")
+            raise ValueError(f"{where}: unknown field(s) {unknown}; allowed {list(ARM_FIELDS)}")
         name = arm.get("name")
         if not isinstance(name, str) or not name:
             raise ValueError(f"{where} name: every arm needs a non-empty name")
@@ -172,6 +176,7 @@ def parse_arms(source: str, data: dict[str, Any], study_seed: int) -> list[dict[
         if not isinstance(overrides, dict):
             raise ValueError(f"{where} overrides: must be a table of dotted names")
         named.append((name, _check_overrides(f"{where} overrides", _flatten("", overrides))))
+        axes[name] = _axis(where, arm)
 
     sweep = data.get("sweep")
     if sweep is not None:
@@ -210,8 +215,23 @@ def parse_arms(source: str, data: dict[str, Any], study_seed: int) -> list[dict[
         seen.add(name)
         _check_saa_combination(f"{source}: arm {name!r}", {**base, **overrides})
         arms.append({"arm_id": len(arms), "name": name, "saa_enabled": name not in unequipped,
-                     "overrides": {**base, **overrides}})
+                     "overrides": {**base, **overrides}, **axes.get(name, {})})
     return arms
+
+
+def _axis(where: str, arm: dict[str, Any]) -> dict[str, Any]:
+    """An explicit arm's place in a stress study: ``dimension`` (what it stresses) and ``value`` (a number on that
+    dimension's axis, or a word for a kind); both or neither."""
+    if ("dimension" in arm) != ("value" in arm):
+        raise ValueError(f"{where}: give both dimension and value, or neither")
+    if "dimension" not in arm:
+        return {}
+    dimension, value = arm["dimension"], arm["value"]
+    if not isinstance(dimension, str) or not dimension:
+        raise ValueError(f"{where} dimension: must be a non-empty string, got {dimension!r}")
+    if isinstance(value, bool) or not isinstance(value, int | float | str) or value == "":
+        raise ValueError(f"{where} value: must be a number or a non-empty string, got {value!r}")
+    return {"dimension": dimension, "value": float(value) if isinstance(value, int | float) else value}
 
 
 def split_overrides(overrides: dict[str, Any]) -> dict[str, dict[str, Any]]:

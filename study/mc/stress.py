@@ -1,6 +1,8 @@
 """Stress-study analysis: arms grouped by stress dimension, each compared with the paper's reference arm.
 
-Arm names in a stress study read ``"dimension: value"`` (``"range: d_min 50 m"``); the arm named ``REFERENCE``
+Every stressed arm of a stress study names its ``dimension`` and ``value`` (``[[arm]] dimension = "range"``,
+``value = 50.0``: a number where the dimension has an axis, else a word); its name reads ``"dimension: label"``
+(``"range: d_min 50 m"``) for the tables, and is not parsed. The arm named ``REFERENCE``
 ("paper") flies the paper's assumptions (envelope logic, skid turns, airspeed hold, d_min 150 m, the study's
 camera, a straight intruder, calm air). Every arm flies the same encounters on the same seeds, so each arm is
 compared with the reference *paired*, by the same bootstrap as the risk ratio (``study.mc.stats``).
@@ -26,7 +28,6 @@ below 1, else "breaks").
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass
 
 import pandas as pd
@@ -48,7 +49,7 @@ class ArmVerdict:
     arm: str
     dimension: str
     value: str
-    value_number: float  # the first number in the value, for plotting against it (NaN if none)
+    value_number: float  # the arm's value on its dimension's axis, for plotting against it (NaN: a kind, no axis)
     p_nmac: float
     p_nmac_lo: float
     p_nmac_hi: float
@@ -62,17 +63,33 @@ class ArmVerdict:
     verdict: str
 
 
-def split_name(name: str) -> tuple[str, str]:
-    """``"range: d_min 50 m"`` -> ``("range", "d_min 50 m")``; the reference and unequipped arms are their own."""
-    if ":" not in name:
-        return name, name
-    dimension, value = name.split(":", 1)
-    return dimension.strip(), value.strip()
+@dataclass(frozen=True)
+class Axis:
+    """Where an arm sits in a stress study: the assumption it breaks and how far (a number, or a word)."""
+
+    dimension: str
+    value: float | str
+
+    @property
+    def number(self) -> float:
+        return self.value if isinstance(self.value, float) else math.nan
 
 
-def _first_number(text: str) -> float:
-    match = re.search(r"-?\d+(\.\d+)?", text)
-    return float(match.group()) if match else math.nan
+def axes_of(arms: list[dict]) -> dict[str, Axis]:
+    """Arm name -> ``Axis`` for every arm of a parsed study (``Study.arms``) that gives its dimension and value."""
+    return {a["name"]: Axis(a["dimension"], a["value"]) for a in arms if "dimension" in a}
+
+
+def stored_axes(results_path) -> dict[str, Axis]:
+    """The ``Axis`` of every arm of the study stored in a results file (from the study file's text kept there)."""
+    from study.mc.store import ResultStore
+    from study.mc.studyfile import parse_study
+
+    with ResultStore(results_path) as store:
+        stored = store.stored_study()
+    if stored is None:
+        return {}
+    return axes_of(parse_study(stored["source_path"], stored["study_toml"]).arms)
 
 
 def _paired_nmac(threat: pd.DataFrame, arm_id: int) -> pd.Series:
@@ -82,8 +99,10 @@ def _paired_nmac(threat: pd.DataFrame, arm_id: int) -> pd.Series:
 TWIN = " | unequipped"
 
 
-def verdicts(df: pd.DataFrame, confidence: float = 0.95, n_boot: int = 10_000) -> list[ArmVerdict]:
-    """One verdict per equipped arm of a stress study's results (``study.mc.store.load_results``)."""
+def verdicts(df: pd.DataFrame, axes: dict[str, Axis], confidence: float = 0.95,
+             n_boot: int = 10_000) -> list[ArmVerdict]:
+    """One verdict per equipped arm of a stress study's results (``study.mc.store.load_results``); ``axes``: each
+    stressed arm's dimension and value (``stored_axes``, ``axes_of``); an arm without one is its own dimension."""
     summary = summarize(df, confidence=confidence, n_boot=n_boot).set_index("arm_id")
     names = summary["arm"].to_dict()
     by_name = {n: i for i, n in names.items()}
@@ -126,10 +145,11 @@ def verdicts(df: pd.DataFrame, confidence: float = 0.95, n_boot: int = 10_000) -
             verdict = "degrades"
         else:
             verdict = "holds"
-        dimension, value = split_name(str(row["arm"]))
+        name = str(row["arm"])
+        axis = axes.get(name, Axis(name, name))
         out.append(ArmVerdict(
-            arm_id=int(arm_id), arm=str(row["arm"]), dimension=dimension, value=value,
-            value_number=_first_number(value), p_nmac=row["nmac_rate"], p_nmac_lo=row["nmac_lo"],
+            arm_id=int(arm_id), arm=name, dimension=axis.dimension, value=name.removeprefix(f"{axis.dimension}: "),
+            value_number=axis.number, p_nmac=row["nmac_rate"], p_nmac_lo=row["nmac_lo"],
             p_nmac_hi=row["nmac_hi"], rr_unequipped=rr[0], rr_unequipped_lo=rr_lo,
             rr_unequipped_hi=rr_hi, rr_reference=vs_ref.ratio, rr_reference_lo=vs_ref.lo,
             rr_reference_hi=vs_ref.hi, min_sep_p50_m=row["min_separation_m_p50"], verdict=verdict,
@@ -193,7 +213,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m study.mc.stress", description="stress-study verdicts")
     parser.add_argument("results", help="results file of study/studies/stress.toml")
     args = parser.parse_args(argv)
-    items = verdicts(load_results(args.results))
+    items = verdicts(load_results(args.results), stored_axes(args.results))
     print(markdown_table(items))
     print()
     for dimension, text in sorted(thresholds(items).items()):
