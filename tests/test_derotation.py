@@ -11,6 +11,7 @@ from saa_core.conventions import bearing_from_body, line_of_sight_body, rotation
 from saa_core.derotation import derotate_roll
 from saa_core.kinematics import interaction_matrices
 from saa_core.types import Bearing, OwnState
+from tests.conftest import own_state
 
 angle = st.floats(-math.pi, math.pi)
 roll_angle = st.floats(-1.2, 1.2)
@@ -19,7 +20,7 @@ component = st.floats(-1.0, 1.0)
 
 
 def _own(roll, pitch, yaw, v_b=(20.0, 0.5, -1.0), w_b=(0.1, 0.05, 0.2)) -> OwnState:
-    return OwnState(1.5, np.array([10.0, -20.0, -100.0]), np.array(v_b), roll, pitch, yaw, np.array(w_b))
+    return own_state(1.5, (10.0, -20.0, -100.0), v_b, roll, pitch, yaw, w_b)
 
 
 def _skew_inv(m: np.ndarray) -> np.ndarray:

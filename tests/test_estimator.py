@@ -11,6 +11,7 @@ from saa_core.conventions import bearing_from_body, line_of_sight_body, rotation
 from saa_core.estimator import BearingEstimator
 from saa_core.params import SAAParams
 from saa_core.types import Bearing, OwnState
+from tests.conftest import own_state as shared_own_state
 
 V_HOST = 20.0
 DT = 0.1
@@ -39,7 +40,7 @@ def true_bearing(t: float, yaw_rate: float = 0.0, t_turn: float = 1e9) -> np.nda
 def own_state(t: float, yaw_rate: float = 0.0, t_turn: float = 1e9) -> OwnState:
     pos, yaw = host_pose(t, yaw_rate, t_turn)
     r = yaw_rate if t > t_turn else 0.0
-    return OwnState(t, pos, np.array([V_HOST, 0.0, 0.0]), 0.0, 0.0, yaw, np.array([0.0, 0.0, r]))
+    return shared_own_state(t, pos, (V_HOST, 0.0, 0.0), 0.0, 0.0, yaw, (0.0, 0.0, r))
 
 
 def true_rates(t: float, d_min: float, yaw_rate: float = 0.0, t_turn: float = 1e9):

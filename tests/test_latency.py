@@ -9,14 +9,14 @@ from hypothesis import strategies as st
 
 from saa_core.conventions import bearing_from_body, rotation_body_from_ned
 from saa_core.latency import AttitudeHistory
-from saa_core.types import Bearing, OwnState
+from saa_core.types import Bearing
+from tests.conftest import own_state
 
 angle = st.floats(-0.6, 0.6)
 
 
 def _own(t_s, roll, pitch, yaw):
-    return OwnState(t_s=t_s, position_ned_m=np.zeros(3), velocity_body_m_s=np.array([20.0, 0.0, 0.0]),
-                    roll_rad=roll, pitch_rad=pitch, yaw_rad=yaw, body_rates_rad_s=np.zeros(3))
+    return own_state(t_s, roll_rad=roll, pitch_rad=pitch, yaw_rad=yaw)
 
 
 @settings(max_examples=200, deadline=None)

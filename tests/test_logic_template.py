@@ -13,6 +13,7 @@ from saa_core.logic import LOGIC_NAMES, AvoidanceLogic, make_logic
 from saa_core.params import SAAParams
 from saa_core.supervisor import Command, Mode, Supervisor
 from saa_core.types import Bearing, OwnState
+from tests.conftest import own_state
 
 P = SAAParams()
 CAMERA = PinholeCamera()
@@ -22,9 +23,7 @@ V = 20.0
 
 
 def own(t: float, yaw_rate: float = 0.0, yaw: float = 0.0, pitch: float = 0.0) -> OwnState:
-    return OwnState(
-        t, np.array([V * t, 0.0, -100.0]), np.array([V, 0.0, 0.0]), 0.0, pitch, yaw, np.array([0.0, 0.0, yaw_rate])
-    )
+    return own_state(t, (V * t, 0.0, -100.0), (V, 0.0, 0.0), 0.0, pitch, yaw, (0.0, 0.0, yaw_rate))
 
 
 def fly_track(logic, azimuths, elevation=0.0, yaw_rate=0.0):

@@ -3,6 +3,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from study.encounter import metrics
+from tests.conftest import HEAD_ON_SCENARIO
 
 
 def _straight(t, p0, v):
@@ -77,30 +78,7 @@ def test_path_deviation_and_rejoin():
     assert metrics.time_to_rejoin_s(t, dev, after_s=10.0, tolerance_m=5.0) == 5.0
 
 
-CROSSWIND = """
-[scenario]
-duration_s = 40.0
-dynamics = "kinematic"
-[host]
-aircraft = "kinematic"
-north_m = 0.0
-east_m = 0.0
-altitude_m = 100.0
-heading_deg = 0.0
-flight_path_deg = 0.0
-airspeed_m_s = 20.0
-[intruder]
-aircraft = "kinematic"
-north_m = 1400.0
-east_m = 0.0
-altitude_m = 100.0
-heading_deg = 180.0
-flight_path_deg = 0.0
-airspeed_m_s = 20.0
-span_m = 2.9
-[atmosphere]
-wind_east_m_s = 4.0
-"""
+CROSSWIND = HEAD_ON_SCENARIO + "\n[atmosphere]\nwind_east_m_s = 4.0\n"
 
 
 def test_timeseries_path_deviation_is_the_stored_metric_in_wind():
@@ -115,7 +93,7 @@ def test_timeseries_path_deviation_is_the_stored_metric_in_wind():
     result = run_encounter(scenario_from_mapping(tomllib.loads(CROSSWIND), source="crosswind"))
     log, ts = result.log, timeseries(result)
     # independent: the line runs north through the start; off it = east drift-corrected and height change
-    expected = np.hypot(log.host_position_ned_m[:, 1] - 4.0 * log.t_s, log.host_position_ned_m[:, 2] + 100.0)
+    expected = np.hypot(log.host_position_ned_m[:, 1] - 4.0 * log.t_s, log.host_position_ned_m[:, 2] + 300.0)
     np.testing.assert_allclose(ts["path_deviation_m"], expected, atol=1e-9)
     assert ts["path_deviation_m"].max() == result.metrics["max_path_deviation_m"]
     assert result.metrics["maneuvered"] and result.metrics["max_path_deviation_m"] > 5.0

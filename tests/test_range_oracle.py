@@ -14,6 +14,7 @@ from saa_core.estimator import BearingEstimator
 from saa_core.params import SAAParams
 from saa_core.supervisor import Mode, Supervisor
 from saa_core.types import Bearing, OwnState
+from tests.conftest import own_state
 
 V = 20.0
 V_B = np.array([V, 0.0, 0.0])
@@ -34,7 +35,7 @@ def _bearing_after(p_b: np.ndarray, omega_qr: np.ndarray, dt: float) -> np.ndarr
 
 
 def _own(t, pos=(0.0, 0.0, 0.0), pitch=0.0, yaw=0.0, rates=(0.0, 0.0)) -> OwnState:
-    return OwnState(t, np.array(pos, dtype=float), V_B.copy(), 0.0, pitch, yaw, np.array([0.0, *rates]))
+    return own_state(t, pos, V_B, 0.0, pitch, yaw, (0.0, *rates))
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, 0.0, -5.0, True, "300"])

@@ -6,32 +6,9 @@ from pathlib import Path
 import pytest
 
 from study.encounter.scenario import SCENARIO_DIR, ScenarioError, load_scenario
+from tests.conftest import HEAD_ON_SCENARIO
 
-GOOD = """
-[scenario]
-name = "t"
-duration_s = 30.0
-dynamics = "kinematic"
-
-[host]
-aircraft = "host_uav"
-north_m = 0.0
-east_m = 0.0
-altitude_m = 300.0
-heading_deg = 0.0
-flight_path_deg = 0.0
-airspeed_m_s = 20.0
-
-[intruder]
-aircraft = "host_uav"
-north_m = 1000.0
-east_m = 0.0
-altitude_m = 300.0
-heading_deg = 180.0
-flight_path_deg = 0.0
-airspeed_m_s = 20.0
-span_m = 2.9
-"""
+GOOD = HEAD_ON_SCENARIO  # the shared minimal scenario (tests/conftest.py)
 
 
 def _write(tmp_path: Path, text: str) -> Path:

@@ -147,82 +147,14 @@ def run_encounter(scenario: Scenario, saa_enabled: bool | None = None, seed: int
     saa_on = scenario.saa_enabled if saa_enabled is None else saa_enabled
     check_flyable(scenario)
     run_seed = scenario.seed if seed is None else seed
-    rng = np.random.default_rng(run_seed)
     started = time.perf_counter()
-
-    # The supervisor's field of view is the nominal one in bearings; with a distorted lens the sensor's pinhole
-    # K is narrower than the field the distorted image covers (see docs/sensor.md).
-    camera = PinholeCamera() if scenario.sensor.distortion_enabled else scenario.sensor.camera()
-    sensor = CameraSensor(scenario.sensor, rng)
-    derotate = view = None
-    if scenario.roll_compensation:
-        from saa_core.derotation import LevelFrameView
-        from saa_core.derotation import derotate_roll as derotate
-
-        view = LevelFrameView(camera)  # the body camera's view, asked with level-frame bearings
-    supervisor = make_logic(scenario, view if view is not None else camera)
-    rolls: list[float] = []  # host roll at every frame: a late detection is de-rotated with its capture roll
-    path = planned_path(scenario.host, scenario.saa)
-    host = make_vehicle(scenario.host, scenario, "host", run_seed)
-    intruder = make_vehicle(scenario.intruder, scenario, "intruder", run_seed)
-    fly_straight(intruder, scenario.intruder)
-    windy = scenario.atmosphere.windy
-    wind = np.asarray(scenario.atmosphere.wind_ned_m_s, dtype=float)
-    guidance = None
-    if scenario.intruder_behaviour is not Behaviour.STRAIGHT or windy:
-        guidance = IntruderGuidance(
-            scenario.intruder_behaviour, scenario.intruder_maneuver, scenario.intruder,
-            bank_turns=scenario.turn_mode is TurnMode.BANK and scenario.dynamics is FlightModel.JSBSIM,
-        )
-    dt = 1.0 / scenario.sensor.frame_rate_hz
-    n_frames = int(math.floor(scenario.duration_s / dt + 1e-9)) + 1
-    rec = _Recorder(n_frames)
+    flight = _Flight(scenario, saa_on, run_seed)  # the camera, the onboard side, both aircraft, the intruder's law
     outcome, error, failure = Outcome.COMPLETED, "", None
     try:
-        hs, ist = host.state(), intruder.state()
-        for k in range(n_frames):
-            t = host.time_s  # the aircraft's clock: k frames of dt, summed exactly
-            # The planned path and the intruder's line move with the air mass (nothing changes in calm air).
-            hs_air = air_mass_state(hs, wind, t) if windy else hs
-            det = sensor.frame(t, hs, ist.position_ned_m, scenario.intruder_span_m)
-            bearing = undistort_to_bearing(det, scenario.sensor) if det is not None else None
-            range_m = None
-            rolls.append(hs.roll_rad)
-            if saa_on:
-                own = hs.own_state()
-                if derotate is not None:
-                    view.roll_rad = hs.roll_rad
-                    usable = bearing is not None and math.isfinite(bearing.azimuth_rad + bearing.elevation_rad)
-                    if usable:
-                        k_capture = min(k, max(0, round(bearing.t_s / dt)))
-                        at_capture = dataclasses.replace(own, roll_rad=rolls[k_capture])
-                        bearing = derotate(bearing, at_capture)[0]
-                    own = derotate(None, own)[1]
-                waypoint = path.return_waypoint(hs_air.position_ned_m)
-                if windy:
-                    waypoint = waypoint + wind * t
-                if scenario.range_oracle:
-                    range_m = float(np.linalg.norm(ist.position_ned_m - hs.position_ned_m))
-                cmd = supervisor.step(t, bearing, own, waypoint, range_m=range_m)
-            else:
-                cmd = None
-            if cmd is not None and cmd.active:
-                flown = (cmd.pitch_rate_rad_s, cmd.yaw_rate_rad_s)
-                host.command_rates(*flown)
-            else:
-                flown = follow_path(host, path, hs_air, wind, dt)
-            intruder_cmd = None
-            if guidance is not None:
-                ist_air = air_mass_state(ist, wind, t) if windy else ist
-                intruder_cmd = guidance.command(t, ist_air, hs_air)
-                intruder.command_rates(*intruder_cmd)
-            rec.add(k, t, hs, ist, det, cmd, flown, host)
-            rec.add_stress(k, bearing if saa_on else None, range_m, intruder_cmd)
-            if k < n_frames - 1:
-                hs, ist = host.advance(dt), intruder.advance(dt)  # the states at the next frame
+        flight.fly()
     except AircraftDiverged as exc:
         outcome, error, failure = Outcome.DIVERGED, str(exc), exc
-    log = rec.finish(path, wind)
+    log = flight.recorder.finish(flight.path, flight.wind)
     m = compute_metrics(log, scenario.rejoin_tolerance_m)
     if outcome is Outcome.COMPLETED and m.nmac:
         outcome = Outcome.NMAC
@@ -231,6 +163,97 @@ def run_encounter(scenario: Scenario, saa_enabled: bool | None = None, seed: int
         scenario=scenario, saa_enabled=saa_on, outcome=outcome, log=log, metrics=m, error=error, failure=failure,
         wall_time_s=time.perf_counter() - started,
     )
+
+
+class _Onboard:
+    """The host's onboard side: the avoidance logic, fed the camera's bearing, the host's own state, the return
+    waypoint and (range oracle) the true range; with roll compensation both are de-rotated into a level frame."""
+
+    def __init__(self, scenario: Scenario, dt_s: float):
+        # The supervisor's field of view is the nominal one in bearings; with a distorted lens the sensor's pinhole
+        # K is narrower than the field the distorted image covers (see docs/sensor.md).
+        camera = PinholeCamera() if scenario.sensor.distortion_enabled else scenario.sensor.camera()
+        self.derotate = self.view = None
+        if scenario.roll_compensation:
+            from saa_core.derotation import LevelFrameView, derotate_roll
+
+            self.derotate = derotate_roll
+            self.view = LevelFrameView(camera)  # the body camera's view, asked with level-frame bearings
+        self.logic = make_logic(scenario, self.view if self.view is not None else camera)
+        self.range_oracle = scenario.range_oracle
+        self.dt_s = dt_s
+        self.rolls: list[float] = []  # host roll at every frame: a late detection is de-rotated with its capture roll
+
+    def step(self, k: int, t: float, hs, ist, bearing, waypoint: np.ndarray):
+        """One SAA update at frame ``k``: ``(command, bearing handed to the logic, range handed to it or None)``."""
+        self.rolls.append(hs.roll_rad)
+        own = hs.own_state()
+        if self.derotate is not None:
+            self.view.roll_rad = hs.roll_rad
+            if bearing is not None and math.isfinite(bearing.azimuth_rad + bearing.elevation_rad):
+                k_capture = min(k, max(0, round(bearing.t_s / self.dt_s)))
+                at_capture = dataclasses.replace(own, roll_rad=self.rolls[k_capture])
+                bearing = self.derotate(bearing, at_capture)[0]
+            own = self.derotate(None, own)[1]
+        range_m = float(np.linalg.norm(ist.position_ned_m - hs.position_ned_m)) if self.range_oracle else None
+        return self.logic.step(t, bearing, own, waypoint, range_m=range_m), bearing, range_m
+
+
+class _Flight:
+    """One encounter being flown: set up once, then ``fly`` runs the closed loop one camera frame at a time."""
+
+    def __init__(self, scenario: Scenario, saa_on: bool, run_seed: int):
+        self.scenario, self.saa_on = scenario, saa_on
+        self.dt_s = 1.0 / scenario.sensor.frame_rate_hz
+        self.n_frames = int(math.floor(scenario.duration_s / self.dt_s + 1e-9)) + 1
+        self.sensor = CameraSensor(scenario.sensor, np.random.default_rng(run_seed))
+        self.onboard = _Onboard(scenario, self.dt_s)
+        self.path = planned_path(scenario.host, scenario.saa)
+        self.host = make_vehicle(scenario.host, scenario, "host", run_seed)
+        self.intruder = make_vehicle(scenario.intruder, scenario, "intruder", run_seed)
+        fly_straight(self.intruder, scenario.intruder)
+        self.windy = scenario.atmosphere.windy
+        self.wind = np.asarray(scenario.atmosphere.wind_ned_m_s, dtype=float)
+        self.guidance = None  # the intruder's own rate commands (a behaviour, or its line in moving air)
+        if scenario.intruder_behaviour is not Behaviour.STRAIGHT or self.windy:
+            self.guidance = IntruderGuidance(
+                scenario.intruder_behaviour, scenario.intruder_maneuver, scenario.intruder,
+                bank_turns=scenario.turn_mode is TurnMode.BANK and scenario.dynamics is FlightModel.JSBSIM,
+            )
+        self.recorder = _Recorder(self.n_frames)
+
+    def fly(self) -> None:
+        """Every frame: sense, decide, command both aircraft, log, then advance both by one frame."""
+        hs, ist = self.host.state(), self.intruder.state()
+        for k in range(self.n_frames):
+            self.frame(k, hs, ist)
+            if k < self.n_frames - 1:
+                hs, ist = self.host.advance(self.dt_s), self.intruder.advance(self.dt_s)
+
+    def frame(self, k: int, hs, ist) -> None:
+        sc, t = self.scenario, self.host.time_s  # the aircraft's clock: k frames of dt, summed exactly
+        # The planned path and the intruder's line move with the air mass (nothing changes in calm air).
+        hs_air = air_mass_state(hs, self.wind, t) if self.windy else hs
+        det = self.sensor.frame(t, hs, ist.position_ned_m, sc.intruder_span_m)
+        bearing = undistort_to_bearing(det, sc.sensor) if det is not None else None
+        cmd = range_m = None
+        if self.saa_on:
+            waypoint = self.path.return_waypoint(hs_air.position_ned_m)
+            if self.windy:
+                waypoint = waypoint + self.wind * t
+            cmd, bearing, range_m = self.onboard.step(k, t, hs, ist, bearing, waypoint)
+        if cmd is not None and cmd.active:
+            flown = (cmd.pitch_rate_rad_s, cmd.yaw_rate_rad_s)
+            self.host.command_rates(*flown)
+        else:
+            flown = follow_path(self.host, self.path, hs_air, self.wind, self.dt_s)
+        intruder_cmd = None
+        if self.guidance is not None:
+            ist_air = air_mass_state(ist, self.wind, t) if self.windy else ist
+            intruder_cmd = self.guidance.command(t, ist_air, hs_air)
+            self.intruder.command_rates(*intruder_cmd)
+        self.recorder.add(k, t, hs, ist, det, cmd, flown, self.host)
+        self.recorder.add_stress(k, bearing if self.saa_on else None, range_m, intruder_cmd)
 
 
 class _Recorder:

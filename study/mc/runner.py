@@ -122,7 +122,6 @@ def run_study(
 
     ``client`` (an existing ``distributed.Client``) takes precedence over ``scheduler`` and ``workers``.
     """
-    from distributed import as_completed
     from tqdm import tqdm
 
     if not isinstance(study, Study):
@@ -134,62 +133,15 @@ def run_study(
     store = ResultStore(out)
     own_client = own_cluster = None
     try:
-        store.initialise(study, resume=resume)
-        if retry_failed:
-            store.delete_failed()
-        done = store.done_keys()
-        total = n_enc * len(study.arms)
-        skipped = sum(1 for (i, _a) in done if i < n_enc)
-        todo = _pending(study, n_enc, done)
-        ok = failed = 0
+        todo, total, skipped = _open(store, study, n_enc, resume, retry_failed)
         bar = tqdm(total=total, initial=skipped, unit="run", disable=not progress, dynamic_ncols=True,
                    desc=study.name, smoothing=0.1)
-        if skipped == total:
-            bar.close()
-            return StudyRun(Path(out), total, skipped, 0, 0, time.perf_counter() - started)
-        if client is None:
-            own_client, own_cluster = _client(scheduler, workers)
-            client = own_client
-        threads = sum(client.nthreads().values()) or (workers or 1)
-        window = max(4, 2 * threads)
-        token = uuid.uuid4().hex[:8]
-        submitted: dict[Any, tuple[int, dict]] = {}
-
-        def submit_next(ac=None):
-            item = next(todo, None)
-            if item is None:
-                return None
-            index, arm = item
-            fut = client.submit(fly_one, study, index, arm, flight, key=f"saa-mc-{token}-{index}-{arm['arm_id']}",
-                                pure=False, retries=retries)
-            submitted[fut.key] = item
-            if ac is not None:
-                ac.add(fut)
-            return fut
-
-        initial = []
-        for _ in range(window):
-            fut = submit_next()
-            if fut is None:
-                break
-            initial.append(fut)
-        ac = as_completed(initial)
-        for fut in ac:
-            index, arm = submitted.pop(fut.key)
-            try:
-                run = fut.result()
-            except Exception as exc:  # the task itself failed: worker died too often, or sampling raised
-                run = _failed_run(study, index, arm, exc)
-            fut.release()
-            store.write_run(run)
-            if run["status"] == "ok":
-                ok += 1
-            else:
-                failed += 1
-            bar.update(1)
-            if failed:
-                bar.set_postfix(failed=failed, refresh=False)
-            submit_next(ac)
+        ok = failed = 0
+        if skipped < total:
+            if client is None:
+                own_client, own_cluster = _client(scheduler, workers)
+                client = own_client
+            ok, failed = _fly_pending(client, study, todo, store, bar, flight, retries, workers)
         bar.close()
         return StudyRun(Path(out), total, skipped, ok, failed, time.perf_counter() - started)
     finally:
@@ -198,6 +150,63 @@ def run_study(
             own_client.close()
         if own_cluster is not None:
             own_cluster.close()
+
+
+def _open(store: ResultStore, study: Study, n_enc: int, resume: bool,
+          retry_failed: bool) -> tuple[Iterator[tuple[int, dict]], int, int]:
+    """Record (or check) the study in its store; the runs still to fly, the total and those already stored."""
+    store.initialise(study, resume=resume)
+    if retry_failed:
+        store.delete_failed()
+    done = store.done_keys()
+    total = n_enc * len(study.arms)
+    skipped = sum(1 for (i, _a) in done if i < n_enc)
+    return _pending(study, n_enc, done), total, skipped
+
+
+def _fly_pending(client, study: Study, todo: Iterator[tuple[int, dict]], store: ResultStore, bar, flight: str,
+                 retries: int, workers: int | None) -> tuple[int, int]:
+    """Fly ``todo`` on ``client`` with at most ``window`` tasks in flight, storing each run as it finishes;
+    ``(ok, failed)``."""
+    from distributed import as_completed
+
+    threads = sum(client.nthreads().values()) or (workers or 1)
+    window = max(4, 2 * threads)
+    token = uuid.uuid4().hex[:8]
+    submitted: dict[Any, tuple[int, dict]] = {}
+
+    def submit_next():
+        item = next(todo, None)
+        if item is None:
+            return None
+        index, arm = item
+        fut = client.submit(fly_one, study, index, arm, flight, key=f"saa-mc-{token}-{index}-{arm['arm_id']}",
+                            pure=False, retries=retries)
+        submitted[fut.key] = item
+        return fut
+
+    initial = [f for f in (submit_next() for _ in range(window)) if f is not None]
+    ok = failed = 0
+    ac = as_completed(initial)
+    for fut in ac:
+        index, arm = submitted.pop(fut.key)
+        try:
+            run = fut.result()
+        except Exception as exc:  # the task itself failed: worker died too often, or sampling raised
+            run = _failed_run(study, index, arm, exc)
+        fut.release()
+        store.write_run(run)
+        if run["status"] == "ok":
+            ok += 1
+        else:
+            failed += 1
+        bar.update(1)
+        if failed:
+            bar.set_postfix(failed=failed, refresh=False)
+        nxt = submit_next()
+        if nxt is not None:
+            ac.add(nxt)
+    return ok, failed
 
 
 def _failed_run(study: Study, index: int, arm: dict[str, Any], exc: BaseException) -> dict[str, Any]:
