@@ -20,7 +20,7 @@ from typing import Any
 
 from study.encounter.metrics import METRIC_NAMES
 from study.mc.arms import PIPELINE_KEYS, split_overrides
-from study.mc.sampling import aircraft_init
+from study.world.vehicle import AircraftInit
 
 # Every metric fly() returns (the fields of study.encounter.metrics.Metrics); the runner stores them all.
 METRICS = METRIC_NAMES
@@ -43,7 +43,7 @@ def encounter_scenario(record: dict[str, Any], arm: dict[str, Any], seed: int):
 
     groups = split_overrides(arm.get("overrides", {}))
     flight = record.get("flight", {})
-    host, intruder = aircraft_init(record["host"]), aircraft_init(record["intruder"])
+    host, intruder = AircraftInit.from_record(record["host"]), AircraftInit.from_record(record["intruder"])
     label = arm.get("name", arm.get("arm_id"))
     intruder_options = dict(groups["intruder"])
     if "maneuver_before_cpa_s" in intruder_options:  # a study-only key: timed from this encounter's CPA

@@ -88,25 +88,9 @@ def _draw(rng: np.random.Generator, laws: dict[str, Any], key: str, aircraft: st
     return law.sample(rng)
 
 
-def _init_dict(init: AircraftInit) -> dict[str, Any]:
-    return {
-        "aircraft": init.aircraft,
-        "position_ned_m": [float(x) for x in init.position_ned_m],
-        "heading_rad": float(init.heading_rad),
-        "flight_path_rad": float(init.flight_path_rad),
-        "airspeed_m_s": float(init.airspeed_m_s),
-    }
-
-
 def aircraft_init(d: dict[str, Any]) -> AircraftInit:
-    """The ``AircraftInit`` of a record's ``host`` or ``intruder`` dict."""
-    return AircraftInit(
-        aircraft=d["aircraft"],
-        position_ned_m=tuple(float(x) for x in d["position_ned_m"]),
-        heading_rad=float(d["heading_rad"]),
-        flight_path_rad=float(d["flight_path_rad"]),
-        airspeed_m_s=float(d["airspeed_m_s"]),
-    )
+    """The ``AircraftInit`` of a record's ``host`` or ``intruder`` dict (``AircraftInit.from_record``)."""
+    return AircraftInit.from_record(d)
 
 
 def sample_encounter(study: Study, index: int) -> dict[str, Any]:
@@ -188,7 +172,7 @@ def _try_geometry(study: Study, laws: dict[str, Any], rng: np.random.Generator) 
         "initial_range_m": float(np.linalg.norm(r0)),
         "initial_bearing_rad": remainder_pi(math.atan2(r0[1], r0[0]) - host.heading_rad),
     }
-    return {"geometry": geometry, "host": _init_dict(host), "intruder": _init_dict(intruder)}
+    return {"geometry": geometry, "host": host.to_record(), "intruder": intruder.to_record()}
 
 
 def sample_encounters(study: Study, n: int | None = None, start: int = 0) -> list[dict[str, Any]]:

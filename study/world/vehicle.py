@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -27,6 +27,27 @@ class AircraftInit:
     heading_rad: float  # course over ground = heading in calm air, from north, positive east
     flight_path_rad: float  # climb angle, positive up
     airspeed_m_s: float
+
+    def to_record(self) -> dict[str, Any]:
+        """Plain JSON-serialisable form (a study's stored encounter record)."""
+        return {
+            "aircraft": self.aircraft,
+            "position_ned_m": [float(x) for x in self.position_ned_m],
+            "heading_rad": float(self.heading_rad),
+            "flight_path_rad": float(self.flight_path_rad),
+            "airspeed_m_s": float(self.airspeed_m_s),
+        }
+
+    @classmethod
+    def from_record(cls, d: dict[str, Any]) -> AircraftInit:
+        """The inverse of ``to_record``."""
+        return cls(
+            aircraft=d["aircraft"],
+            position_ned_m=tuple(float(x) for x in d["position_ned_m"]),
+            heading_rad=float(d["heading_rad"]),
+            flight_path_rad=float(d["flight_path_rad"]),
+            airspeed_m_s=float(d["airspeed_m_s"]),
+        )
 
     def velocity_ned_m_s(self) -> np.ndarray:
         cg = np.cos(self.flight_path_rad)
