@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from saa_core.conventions import wrap_pi
+from study.checks import is_finite_real
 from study.world.guidance import PathFollower, StraightPath
 from study.world.state import AircraftState
 from study.world.vehicle import AircraftInit
@@ -70,7 +71,7 @@ class IntruderManeuver:
     def __post_init__(self) -> None:
         for name in ("turn_rate_rad_s", "vertical_rate_m_s", "maneuver_start_s", "max_turn_rate_rad_s"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+            if not is_finite_real(value):
                 raise ValueError(f"{name} must be a finite number, got {value!r}")
         if self.maneuver_start_s < 0.0:
             raise ValueError(f"maneuver_start_s must be >= 0, got {self.maneuver_start_s!r}")

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from saa_core.params import SAAParams
+from study.checks import is_real, real_in
 from study.encounter.intruder import Behaviour, PursuitLaw
 from study.errors import SAAStudyError
 from study.world.autopilot import TurnMode
@@ -64,11 +65,7 @@ class Number:
         return f"{'an integer' if self.integer else 'a number'} in {self.low:g} .. {self.high:g}"
 
     def parse(self, where: str, name: str, value: Any) -> float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ScenarioError(f"{where}: {name} must be a number, got {value!r}")
-        v = float(value)
-        if not (math.isfinite(v) and self.low <= v <= self.high):
-            raise ScenarioError(f"{where}: {name} = {value!r} is out of range; allowed {self.low:g} .. {self.high:g}")
+        v = real_in(f"{where}: {name}", value, self.low, self.high, error=ScenarioError)
         if self.integer and v != int(v):
             raise ScenarioError(f"{where}: {name} must be an integer, got {value!r}")
         return v
@@ -135,7 +132,7 @@ class Param:
         ok = {
             "bool": isinstance(value, bool),
             "int": isinstance(value, int) and not isinstance(value, bool),
-            "real": isinstance(value, int | float) and not isinstance(value, bool),
+            "real": is_real(value),
             "choice": value in self.choices,
         }[self.kind]
         if not ok:

@@ -17,6 +17,8 @@ from typing import Any
 
 import numpy as np
 
+from study.checks import is_finite_real, is_real
+
 _MAX_REDRAWS = 1000
 
 
@@ -65,18 +67,14 @@ class Distribution:
         if self.kind == "normal":
             return max(p["low"], p["mean"] - 8 * p["std"]), min(p["high"], p["mean"] + 8 * p["std"])
         values = self.support() or []
-        nums = [v for v in values if _is_number(v)]
+        nums = [v for v in values if is_real(v)]
         if len(nums) != len(values):
             raise DistributionError("bounds of a non-numeric law")
         return float(min(nums)), float(max(nums))
 
 
-def _is_number(x: Any) -> bool:
-    return isinstance(x, int | float) and not isinstance(x, bool)
-
-
 def _number(where: str, key: str, value: Any) -> float:
-    if not _is_number(value) or not math.isfinite(float(value)):
+    if not is_finite_real(value):
         raise DistributionError(f"{where}.{key} must be a finite number, got {value!r}")
     return float(value)
 
@@ -140,6 +138,6 @@ def parse_distribution(where: str, spec: Any) -> Distribution:
         return Distribution("choice", {"values": list(values), "weights": (w / w.sum()).tolist()})
     if isinstance(spec, list):
         raise DistributionError(f"{where}: a list is not a distribution; write {{dist = \"choice\", values = [...]}}")
-    if _is_number(spec) and not math.isfinite(float(spec)):
+    if is_real(spec) and not math.isfinite(float(spec)):
         raise DistributionError(f"{where}: must be finite, got {spec!r}")
     return Distribution("constant", {"value": spec})

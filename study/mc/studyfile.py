@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from study.checks import integer_in, real_in
 from study.encounter.metrics import WELL_CLEAR_HORIZONTAL_M, WELL_CLEAR_VERTICAL_M
 from study.mc.distributions import Distribution, DistributionError, parse_distribution
 from study.world.vehicle import FlightModel
@@ -83,13 +84,8 @@ def _check_keys(source: str, table: str, got: dict, allowed: tuple[str, ...]) ->
 
 
 def _number(source: str, table: str, key: str, value: Any, low: float, high: float, integer: bool = False) -> float:
-    ok_type = isinstance(value, int) if integer else isinstance(value, int | float)
-    if isinstance(value, bool) or not ok_type:
-        kind = "an integer" if integer else "a number"
-        raise StudyError(f"{_where(source, table, key)} must be {kind}, got {value!r}")
-    if not (math.isfinite(value) and low <= value <= high):
-        raise StudyError(f"{_where(source, table, key)} = {value!r} is out of range; allowed {low:g} .. {high:g}")
-    return value
+    check = integer_in if integer else real_in
+    return check(_where(source, table, key), value, low, high, error=StudyError)
 
 
 def _dist(source: str, table: str, key: str, spec: Any) -> Distribution:

@@ -13,6 +13,7 @@ from functools import lru_cache
 from typing import Any
 
 from saa_core.camera import PinholeCamera
+from study.checks import is_real
 from study.world.lens import check_distortion, pinhole_fov_for_visible_fov
 
 # Wide-angle action-camera lens profile (OpenCV k1, k2; p1 = p2 = k3 = 0), fitted to a GoPro HERO4 Black in its
@@ -31,16 +32,12 @@ PRESETS = ("pinhole", "wide_angle_action_camera")
 _DEGREE_KEYS = {"hfov_deg": "hfov_rad", "vfov_deg": "vfov_rad"}
 
 
-def _is_number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool)
-
-
 def _check(name: str, value: Any, lo: float, hi: float, *, lo_open: bool = False, hi_open: bool = False) -> None:
     """Raise ValueError naming ``name`` unless ``value`` is a number in the interval (inf allowed only as a bound)."""
     lb = "(" if lo_open else "["
     rb = ")" if hi_open else "]"
     allowed = f"{lb}{lo:g}, {hi:g}{rb}"
-    if not _is_number(value) or math.isnan(value):
+    if not is_real(value) or math.isnan(value):
         raise ValueError(f"{name} must be a number in {allowed}, got {value!r}")
     below = value <= lo if lo_open else value < lo
     above = value >= hi if hi_open else value > hi
