@@ -125,53 +125,59 @@ def build_scenario(
     if unknown:
         raise ScenarioError(f"{source}: unknown option table(s) {', '.join(unknown)}")
 
-    iw = f"{source}: [intruder]"
-    schema.reject_unknown(iw, tables["intruder"], tuple(schema.INTRUDER))
-    behaviour = schema.read(iw, tables["intruder"], schema.INTRUDER)
-    span_m = behaviour["span_m"] if behaviour["span_m"] is not None else wing_span_m(intruder.aircraft)
-    maneuver = IntruderManeuver(
-        turn_rate_rad_s=math.radians(behaviour["turn_rate_deg_s"]),
-        vertical_rate_m_s=behaviour["vertical_rate_m_s"],
-        maneuver_start_s=behaviour["maneuver_start_s"],
-        pursuit_law=behaviour["pursuit_law"],
-        max_turn_rate_rad_s=math.radians(behaviour["max_turn_rate_deg_s"]),
-    )
-    aw = f"{source}: [atmosphere]"
-    schema.reject_unknown(aw, tables["atmosphere"], tuple(schema.ATMOSPHERE))
-    air = schema.read(aw, tables["atmosphere"], schema.ATMOSPHERE)
-    atmosphere = Atmosphere(
-        wind_ned_m_s=(air["wind_north_m_s"], air["wind_east_m_s"], air["wind_down_m_s"]), turbulence=air["turbulence"]
-    )
-
-    saa_table = dict(tables["saa"])
-    sw = f"{source}: [saa]"
-    pipeline = schema.read(sw, saa_table, schema.SAA, ("enabled", *schema.PIPELINE))
-    for key in ("enabled", *schema.PIPELINE):
-        saa_table.pop(key, None)
-    sensor = _delegate(source, "sensor", SensorParams.from_mapping, tables["sensor"])
-    saa_table.setdefault("saa_rate_hz", sensor.frame_rate_hz)  # the SAA rate follows the frame rate
-    if saa_table["saa_rate_hz"] != sensor.frame_rate_hz:
-        raise ScenarioError(
-            f"{sw} saa_rate_hz = {saa_table['saa_rate_hz']!r} must equal [sensor] frame_rate_hz = "
-            f"{sensor.frame_rate_hz!r} (one SAA update per camera frame)"
-        )
-    saa = _delegate(source, "saa", SAAParams.from_mapping, saa_table)
-
-    pw = f"{source}: [autopilot]"
-    schema.reject_unknown(pw, tables["autopilot"], tuple(schema.AUTOPILOT))
-    autopilot = schema.read(pw, tables["autopilot"], schema.AUTOPILOT)
-
+    behaviour, maneuver, span_m = _intruder_options(source, tables["intruder"], intruder)
+    pipeline, saa, sensor = _onboard_options(source, tables["saa"], tables["sensor"])
+    autopilot = _read_table(source, "autopilot", tables["autopilot"], schema.AUTOPILOT)
     scenario = Scenario(
         name=name, source=source, duration_s=float(duration_s), dynamics=dynamics, physics_rate_hz=physics_rate_hz,
         seed=int(seed), origin_lat_deg=origin[0], origin_lon_deg=origin[1], origin_height_m=origin[2], host=host,
-        intruder=intruder, intruder_span_m=span_m, intruder_behaviour=behaviour["behaviour"],
+        intruder=intruder, intruder_span_m=span_m, intruder_behaviour=behaviour,
         saa_enabled=pipeline["enabled"], saa=saa, sensor=sensor, turn_mode=autopilot["turn_mode"],
         airspeed_hold=autopilot["airspeed_hold"], rejoin_tolerance_m=rejoin_tolerance_m,
-        notes={"description": description}, intruder_maneuver=maneuver, atmosphere=atmosphere,
-        logic=pipeline["logic"], roll_compensation=pipeline["roll_compensation"], range_oracle=pipeline["range_oracle"],
+        notes={"description": description}, intruder_maneuver=maneuver,
+        atmosphere=_atmosphere(source, tables["atmosphere"]), logic=pipeline["logic"],
+        roll_compensation=pipeline["roll_compensation"], range_oracle=pipeline["range_oracle"],
     )
     check_flyable(scenario)
     return scenario
+
+
+def _read_table(source: str, group: str, table: dict[str, Any], spec: dict[str, Any]) -> dict[str, Any]:
+    where = f"{source}: [{group}]"
+    schema.reject_unknown(where, table, tuple(spec))
+    return schema.read(where, table, spec)
+
+
+def _intruder_options(source: str, table: dict[str, Any], intruder: AircraftInit):
+    """The intruder's behaviour, its manoeuvre parameters (degrees become radians) and its span."""
+    values = _read_table(source, "intruder", table, schema.INTRUDER)
+    maneuver = IntruderManeuver(
+        turn_rate_rad_s=math.radians(values["turn_rate_deg_s"]),
+        vertical_rate_m_s=values["vertical_rate_m_s"],
+        maneuver_start_s=values["maneuver_start_s"],
+        pursuit_law=values["pursuit_law"],
+        max_turn_rate_rad_s=math.radians(values["max_turn_rate_deg_s"]),
+    )
+    span_m = values["span_m"] if values["span_m"] is not None else wing_span_m(intruder.aircraft)
+    return values["behaviour"], maneuver, span_m
+
+
+def _atmosphere(source: str, table: dict[str, Any]) -> Atmosphere:
+    air = _read_table(source, "atmosphere", table, schema.ATMOSPHERE)
+    wind = (air["wind_north_m_s"], air["wind_east_m_s"], air["wind_down_m_s"])
+    return Atmosphere(wind_ned_m_s=wind, turbulence=air["turbulence"])
+
+
+def _onboard_options(source: str, saa_table: dict[str, Any], sensor_table: dict[str, Any]):
+    """The pipeline choices of [saa], the SAA parameters and the camera. The SAA rate follows the frame rate (one
+    update per camera frame); a file may write it only equal (``Scenario`` refuses anything else)."""
+    saa_table = dict(saa_table)
+    pipeline = schema.read(f"{source}: [saa]", saa_table, schema.SAA, ("enabled", *schema.PIPELINE))
+    for key in ("enabled", *schema.PIPELINE):
+        saa_table.pop(key, None)
+    sensor = _delegate(source, "sensor", SensorParams.from_mapping, sensor_table)
+    saa_table.setdefault("saa_rate_hz", sensor.frame_rate_hz)
+    return pipeline, _delegate(source, "saa", SAAParams.from_mapping, saa_table), sensor
 
 
 def load_scenario(path: str | Path) -> Scenario:

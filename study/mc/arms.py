@@ -146,19 +146,42 @@ def _sample_arms(where: str, params: dict[str, Any], n_arms: int, seed: int) -> 
 
 def parse_arms(source: str, data: dict[str, Any], study_seed: int) -> list[dict[str, Any]]:
     """The arms of a parsed study TOML ``data``: unequipped first, then the equipped arms, ids 0, 1, 2, ..."""
+    base = _base_overrides(source, data)
+    named = _explicit_arms(source, data.get("arm", [])) + _sweep_arms(source, data.get("sweep"), study_seed)
+    if not named:
+        named = [("equipped", {}, {})]
+    # The unequipped reference flies in the study's world: its base intruder, atmosphere and autopilot settings
+    # (the SAA and sensor ones do not apply with the SAA off), so every risk ratio compares like with like.
+    world = {k: v for k, v in base.items() if k.split(".", 1)[0] in WORLD_GROUPS}
+    arms = [{"arm_id": 0, "name": UNEQUIPPED, "saa_enabled": False, "overrides": world}]
+    seen = {UNEQUIPPED}
+    for name, overrides, extra in named:
+        if name in seen:
+            raise ValueError(f"{source}: arm name {name!r} is used twice")
+        seen.add(name)
+        _check_saa_combination(f"{source}: arm {name!r}", {**base, **overrides})
+        arms.append({"arm_id": len(arms), "name": name, "saa_enabled": extra.get("saa_enabled", True),
+                     "overrides": {**base, **overrides}, **extra.get("axis", {})})
+    return arms
+
+
+def _base_overrides(source: str, data: dict[str, Any]) -> dict[str, Any]:
+    """[saa] / [sensor] / [autopilot] / [intruder] / [atmosphere]: the overrides of every equipped arm."""
     base: dict[str, Any] = {}
     for table in GROUPS:
         raw = data.get(table, {})
         if not isinstance(raw, dict):
             raise ValueError(f"{source}: [{table}] must be a table")
         base.update(_check_overrides(f"{source}: [{table}]", _flatten(table, raw)))
+    return base
 
-    named: list[tuple[str, dict[str, Any]]] = []
-    axes: dict[str, dict[str, Any]] = {}  # explicit arms: their stress dimension and value, if given
-    unequipped: set[str] = set()  # explicit arms flown with the SAA off (an unequipped twin of a changed world)
-    explicit = data.get("arm", [])
+
+def _explicit_arms(source: str, explicit: Any) -> list[tuple[str, dict[str, Any], dict[str, Any]]]:
+    """The [[arm]] tables as ``(name, overrides, extra)``; ``extra``: ``saa_enabled`` (false: an unequipped twin
+    of a changed world) and the arm's stress ``axis``, if given."""
     if not isinstance(explicit, list):
         raise ValueError(f"{source}: [[arm]] must be an array of tables (write [[arm]], not [arm])")
+    out = []
     for k, arm in enumerate(explicit):
         where = f"{source}: [[arm]] #{k + 1}"
         unknown = sorted(set(arm) - set(ARM_FIELDS))
@@ -170,53 +193,40 @@ def parse_arms(source: str, data: dict[str, Any], study_seed: int) -> list[dict[
         enabled = arm.get("saa_enabled", True)
         if not isinstance(enabled, bool):
             raise ValueError(f"{where} saa_enabled: must be true or false, got {enabled!r}")
-        if not enabled:
-            unequipped.add(name)
         overrides = arm.get("overrides", {})
         if not isinstance(overrides, dict):
             raise ValueError(f"{where} overrides: must be a table of dotted names")
-        named.append((name, _check_overrides(f"{where} overrides", _flatten("", overrides))))
-        axes[name] = _axis(where, arm)
+        checked = _check_overrides(f"{where} overrides", _flatten("", overrides))
+        out.append((name, checked, {"saa_enabled": enabled, "axis": _axis(where, arm)}))
+    return out
 
-    sweep = data.get("sweep")
-    if sweep is not None:
-        where = f"{source}: [sweep]"
-        if not isinstance(sweep, dict):
-            raise ValueError(f"{where} must be a table")
-        unknown = sorted(set(sweep) - {"mode", "n_arms", "parameters"})
-        if unknown:
-            raise ValueError(f"{where}: unknown field(s) {unknown}; allowed ['mode', 'n_arms', 'parameters']")
-        params = _flatten("", sweep.get("parameters", {}))
-        if not params:
-            raise ValueError(f"{where} parameters: name at least one parameter to sweep")
-        mode = sweep.get("mode", "grid")
-        if mode == "grid":
-            if "n_arms" in sweep:
-                raise ValueError(f"{where} n_arms: only for mode = \"sample\"")
-            named += _grid_arms(f"{where} parameters", params)
-        elif mode == "sample":
-            n_arms = sweep.get("n_arms")
-            if isinstance(n_arms, bool) or not isinstance(n_arms, int) or not 1 <= n_arms <= 10_000:
-                raise ValueError(f"{where} n_arms: mode = \"sample\" needs an integer 1 .. 10000, got {n_arms!r}")
-            named += _sample_arms(f"{where} parameters", params, n_arms, study_seed)
-        else:
-            raise ValueError(f"{where} mode = {mode!r}; allowed \"grid\", \"sample\"")
 
-    if not named:
-        named = [("equipped", {})]
-    # The unequipped reference flies in the study's world: its base intruder, atmosphere and autopilot settings
-    # (the SAA and sensor ones do not apply with the SAA off), so every risk ratio compares like with like.
-    world = {k: v for k, v in base.items() if k.split(".", 1)[0] in WORLD_GROUPS}
-    arms = [{"arm_id": 0, "name": UNEQUIPPED, "saa_enabled": False, "overrides": world}]
-    seen = {UNEQUIPPED}
-    for name, overrides in named:
-        if name in seen:
-            raise ValueError(f"{source}: arm name {name!r} is used twice")
-        seen.add(name)
-        _check_saa_combination(f"{source}: arm {name!r}", {**base, **overrides})
-        arms.append({"arm_id": len(arms), "name": name, "saa_enabled": name not in unequipped,
-                     "overrides": {**base, **overrides}, **axes.get(name, {})})
-    return arms
+def _sweep_arms(source: str, sweep: Any, study_seed: int) -> list[tuple[str, dict[str, Any], dict[str, Any]]]:
+    """The arms of [sweep] (grid or sampled) as ``(name, overrides, {})``."""
+    if sweep is None:
+        return []
+    where = f"{source}: [sweep]"
+    if not isinstance(sweep, dict):
+        raise ValueError(f"{where} must be a table")
+    unknown = sorted(set(sweep) - {"mode", "n_arms", "parameters"})
+    if unknown:
+        raise ValueError(f"{where}: unknown field(s) {unknown}; allowed ['mode', 'n_arms', 'parameters']")
+    params = _flatten("", sweep.get("parameters", {}))
+    if not params:
+        raise ValueError(f"{where} parameters: name at least one parameter to sweep")
+    mode = sweep.get("mode", "grid")
+    if mode == "grid":
+        if "n_arms" in sweep:
+            raise ValueError(f"{where} n_arms: only for mode = \"sample\"")
+        arms = _grid_arms(f"{where} parameters", params)
+    elif mode == "sample":
+        n_arms = sweep.get("n_arms")
+        if isinstance(n_arms, bool) or not isinstance(n_arms, int) or not 1 <= n_arms <= 10_000:
+            raise ValueError(f"{where} n_arms: mode = \"sample\" needs an integer 1 .. 10000, got {n_arms!r}")
+        arms = _sample_arms(f"{where} parameters", params, n_arms, study_seed)
+    else:
+        raise ValueError(f"{where} mode = {mode!r}; allowed \"grid\", \"sample\"")
+    return [(name, overrides, {}) for name, overrides in arms]
 
 
 def _axis(where: str, arm: dict[str, Any]) -> dict[str, Any]:
