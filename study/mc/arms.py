@@ -51,7 +51,7 @@ NOT_KINEMATIC = ("autopilot.turn_mode", "autopilot.airspeed_hold")
 def kinematic_problems(overrides: dict[str, Any]) -> list[str]:
     """The overrides of an arm the kinematic reference cannot fly: the autopilot ones, and turbulence."""
     bad = [name for name in overrides if name in NOT_KINEMATIC]
-    if overrides.get("atmosphere.turbulence", "none") != "none":
+    if overrides.get("atmosphere.turbulence", schema.Turbulence.NONE) != schema.Turbulence.NONE:
         bad.append("atmosphere.turbulence")
     return sorted(bad)
 

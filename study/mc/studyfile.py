@@ -268,6 +268,7 @@ def _check_rate_autopilot_intruders(source: str, arms: list[dict[str, Any]], enc
                                     non_threatening: dict[str, Any]) -> None:
     """In JSBSim, a manoeuvring intruder or a steady wind needs an intruder with the rate autopilot (the c172p
     holds a ground line only; study.encounter.scenario.check_flyable says the same for one scenario)."""
+    from study.encounter.intruder import Behaviour
     from study.encounter.scenario import RATE_AUTOPILOT_MODELS
 
     names: set[str] = set()
@@ -280,7 +281,7 @@ def _check_rate_autopilot_intruders(source: str, arms: list[dict[str, Any]], enc
         return
     for arm in arms:
         o = arm["overrides"]
-        bad = [k for k in ("intruder.behaviour",) if o.get(k, "straight") != "straight"]
+        bad = [k for k in ("intruder.behaviour",) if o.get(k, Behaviour.STRAIGHT) != Behaviour.STRAIGHT]
         bad += [k for k in ("atmosphere.wind_north_m_s", "atmosphere.wind_east_m_s", "atmosphere.wind_down_m_s")
                 if o.get(k, 0.0) != 0.0]
         if bad:
