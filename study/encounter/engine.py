@@ -131,17 +131,6 @@ def fly_straight(vehicle: Vehicle, init: AircraftInit) -> None:
     )
 
 
-def follow_path(vehicle: Vehicle, path: PathFollower, state_air, wind_ned_m_s, frame_s: float) -> tuple[float, float]:
-    """One frame of path following: the vehicle's own (in-JSBSim) law if it has one, else ``path.command`` sent as
-    a rate command; returns the rates flown."""
-    follow = getattr(vehicle, "follow_path", None)
-    if follow is not None:
-        return follow(path, state_air, wind_ned_m_s, frame_s)
-    rates = path.command(state_air)
-    vehicle.command_rates(*rates)
-    return rates
-
-
 def run_encounter(scenario: Scenario, saa_enabled: bool | None = None, seed: int | None = None) -> EncounterResult:
     """Fly one encounter closed loop. ``saa_enabled`` overrides the scenario; ``seed`` the scenario's seed."""
     saa_on = scenario.saa_enabled if saa_enabled is None else saa_enabled
@@ -246,7 +235,7 @@ class _Flight:
             flown = (cmd.pitch_rate_rad_s, cmd.yaw_rate_rad_s)
             self.host.command_rates(*flown)
         else:
-            flown = follow_path(self.host, self.path, hs_air, self.wind, self.dt_s)
+            flown = self.host.follow_path(self.path, hs_air, self.wind, self.dt_s)
         intruder_cmd = None
         if self.guidance is not None:
             ist_air = air_mass_state(ist, self.wind, t) if self.windy else ist

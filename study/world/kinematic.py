@@ -107,6 +107,13 @@ class KinematicAircraft:
         """Hold the line the aircraft is on: with zero rates it flies exactly straight (the kinematic intruder)."""
         self.command_rates(0.0, 0.0)
 
+    def follow_path(self, follower, state_air: AircraftState, wind_ned_m_s=(0.0, 0.0, 0.0),
+                    frame_s: float = 0.1) -> tuple[float, float]:
+        """One frame of path following: the law's rates, flown exactly (``Vehicle.follow_path``)."""
+        rates = follower.command(state_air)
+        self.command_rates(*rates)
+        return rates
+
     def controls(self) -> dict[str, float]:
         """No control surfaces: the rates are flown exactly."""
         return {}

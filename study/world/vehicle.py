@@ -76,6 +76,8 @@ class Vehicle(Protocol):
 
     ``time_s`` is the aircraft's clock, the one the engine reads (it keeps none of its own). ``hold_line`` flies the
     straight line the aircraft starts on until the next ``command_rates`` (the paper's straight intruder);
+    ``follow_path`` flies one frame of the planned path's law (``follower`` on this frame's state in the air mass)
+    and returns the rates flown: JSBSim's host_uav runs it in its XML systems, the others take it as a rate command.
     ``controls`` gives the control-surface positions for the log (empty for a model without surfaces)."""
 
     name: str
@@ -97,5 +99,9 @@ class Vehicle(Protocol):
         through_ned_m: tuple[float, float, float] | None = None,
         flight_path_rad: float = 0.0,
     ) -> None: ...
+
+    def follow_path(
+        self, follower: Any, state_air: AircraftState, wind_ned_m_s=(0.0, 0.0, 0.0), frame_s: float = 0.1
+    ) -> tuple[float, float]: ...  # follower: a study.world.guidance.PathFollower
 
     def controls(self) -> dict[str, float]: ...
