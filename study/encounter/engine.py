@@ -131,13 +131,16 @@ def fly_straight(vehicle: Vehicle, init: AircraftInit) -> None:
     )
 
 
-def run_encounter(scenario: Scenario, saa_enabled: bool | None = None, seed: int | None = None) -> EncounterResult:
-    """Fly one encounter closed loop. ``saa_enabled`` overrides the scenario; ``seed`` the scenario's seed."""
+def run_encounter(scenario: Scenario, saa_enabled: bool | None = None, seed: int | None = None,
+                  intruder_track=None) -> EncounterResult:
+    """Fly one encounter closed loop. ``saa_enabled`` overrides the scenario; ``seed`` the scenario's seed.
+    ``intruder_track``: a ``study.world.track_follower.TimedTrack`` the (JSBSim GA) intruder follows instead of its
+    behaviour (an MIT LL encounter, ``study.mc.encounter_set``)."""
     saa_on = scenario.saa_enabled if saa_enabled is None else saa_enabled
     check_flyable(scenario)
     run_seed = scenario.seed if seed is None else seed
     started = time.perf_counter()
-    flight = _Flight(scenario, saa_on, run_seed)  # the camera, the onboard side, both aircraft, the intruder's law
+    flight = _Flight(scenario, saa_on, run_seed, intruder_track)  # camera, onboard side, both aircraft, intruder law
     outcome, error, failure = Outcome.COMPLETED, "", None
     try:
         flight.fly()
@@ -191,7 +194,7 @@ class _Onboard:
 class _Flight:
     """One encounter being flown: set up once, then ``fly`` runs the closed loop one camera frame at a time."""
 
-    def __init__(self, scenario: Scenario, saa_on: bool, run_seed: int):
+    def __init__(self, scenario: Scenario, saa_on: bool, run_seed: int, intruder_track=None):
         self.scenario, self.saa_on = scenario, saa_on
         self.dt_s = 1.0 / scenario.sensor.frame_rate_hz
         self.n_frames = int(math.floor(scenario.duration_s / self.dt_s + 1e-9)) + 1
@@ -200,11 +203,16 @@ class _Flight:
         self.path = planned_path(scenario.host, scenario.saa)
         self.host = make_vehicle(scenario.host, scenario, "host", run_seed)
         self.intruder = make_vehicle(scenario.intruder, scenario, "intruder", run_seed)
-        fly_straight(self.intruder, scenario.intruder)
         self.windy = scenario.atmosphere.windy
         self.wind = np.asarray(scenario.atmosphere.wind_ned_m_s, dtype=float)
         self.guidance = None  # the intruder's own rate commands (a behaviour, or its line in moving air)
-        if scenario.intruder_behaviour is not Behaviour.STRAIGHT or self.windy:
+        if intruder_track is not None:  # a time-stamped track, flown by the GA model's own track follower
+            from study.world.track_follower import TrackFollower
+
+            self.intruder.follow(TrackFollower(self.intruder, intruder_track))
+        else:
+            fly_straight(self.intruder, scenario.intruder)
+        if intruder_track is None and (scenario.intruder_behaviour is not Behaviour.STRAIGHT or self.windy):
             self.guidance = IntruderGuidance(
                 scenario.intruder_behaviour, scenario.intruder_maneuver, scenario.intruder,
                 bank_turns=scenario.turn_mode is TurnMode.BANK and scenario.dynamics is FlightModel.JSBSIM,

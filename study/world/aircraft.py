@@ -37,7 +37,7 @@ from study.world.state import AircraftState
 from study.world.vehicle import AircraftInit
 
 PROJECT_AIRCRAFT_DIR = Path(__file__).resolve().parents[2] / "aircraft"
-BUNDLED_MODELS = ("c172p",)  # the only thing taken from JSBSim's package
+BUNDLED_MODELS = ("c172p", "J3Cub", "c182", "t6texan2")  # taken from JSBSim's package: the GA intruders
 HOLD_RATE_HZ = 10.0  # outer-loop (line hold) rate, the SAA command rate
 
 _STATE_PROPS = (
@@ -311,6 +311,11 @@ class JSBSimAircraft:
             g.set_enabled(True)
             return rates
         return g.rates()
+
+    def follow(self, hold: LineHold) -> None:
+        """Fly under the caller's 10 Hz outer loop (``hold.update(state)``, e.g. a track follower) until
+        ``command_rates`` or ``hold_line`` is called."""
+        self._hold = hold
 
     def controls(self) -> dict[str, float]:
         """Surface positions (rad) and throttle (norm), for the encounter log."""
