@@ -1,11 +1,12 @@
 """Measure the GA intruder models: level-flight trim envelope and track-following error on MIT LL tracks.
 
-    python scripts/measure_ga_intruders.py [tracks_per_model] [seed]
+    python scripts/measure_ga_intruders.py [tracks_per_model] [seed] [model,model,...]
 
 Prints the tables of aircraft/README.md ("GA intruders") and the GA_ENVELOPES of study/world/track_follower.py.
 Envelope: JSBSimAircraft.reset (full trim) at 300 m above sea-level ground (ISA) on a 2.5 m/s grid; a speed
 counts if the trim succeeds with throttle, elevator and pitch trim inside their ranges. Tracking: 90 s tracks of
-the fwse model (host layer, 984 ft),drawn until the model is the one ``select_model`` picks for them; errors after the first 10 s (capture).
+the fwse model (host layer, 984 ft), drawn until the model's selection span (envelope minus the selection
+margins) holds them; errors after the first 10 s (capture).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import numpy as np
 from study.airspace.uncor import Conditioning, UncorrelatedModel
 from study.errors import SAAStudyError
 from study.world.aircraft import JSBSimAircraft
-from study.world.track_follower import GA_ENVELOPES, TimedTrack, fly_track, select_model
+from study.world.track_follower import BOTTOM_MARGIN_M_S, GA_ENVELOPES, TOP_MARGIN_M_S, TimedTrack, fly_track
 from study.world.track_follower import SEA_LEVEL as ORIGIN
 
 # the studies' origin (study/scenarios/*.toml): 47 N 8 E, sea-level ground
@@ -49,7 +50,8 @@ def tracking(model: str, n: int, seed: int) -> dict[str, float]:
     while got < n and tries < 5000:
         tries += 1
         tr = uncor.sample_track(rng, 90, Conditioning(altitude_ft=984.0))
-        if select_model(float(tr.airspeed_m_s.min()), float(tr.airspeed_m_s.max())) != model:
+        lo, hi = GA_ENVELOPES[model]
+        if not (lo + BOTTOM_MARGIN_M_S <= tr.airspeed_m_s.min() and tr.airspeed_m_s.max() <= hi - TOP_MARGIN_M_S):
             continue
         track = TimedTrack(tr.t_s, tr.position_ned_m)
         t0 = time.perf_counter()
@@ -81,7 +83,8 @@ def main() -> None:
           "| vertical error rms / p95 / max (m) | diverged | max turn (deg/s) / climb (m/s) on the tracks "
           "| wall per 90 s flight |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- |")
-    for model in GA_ENVELOPES:
+    models = sys.argv[3].split(",") if len(sys.argv) > 3 else list(GA_ENVELOPES)
+    for model in models:
         lo, hi = envelope(model)
         r = tracking(model, n, seed)
         print(f"| {model} | {lo:.1f} - {hi:.1f} | {r['n']} | {r['h_rms']:.1f} / {r['h_p95']:.1f} / {r['h_max']:.1f} "

@@ -1,6 +1,7 @@
 """Studies over MIT LL encounter sets: every encounter flown once per arm, weighted rates with paired intervals.
 
     python -m study.mc.encounter_set study/studies/uncor.toml --out uncor.csv [--n 200] [--export set.parquet]
+    python -m study.mc.encounter_set uncor.csv          # the summary table of (partial) results again
 
 A study file (TOML) names the encounter source and the arms:
 
@@ -212,12 +213,21 @@ def summarise(results: pd.DataFrame, seed: int = 0, replicates: int = BOOTSTRAP_
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m study.mc.encounter_set", description=__doc__.split("\n")[0])
-    ap.add_argument("study")
-    ap.add_argument("--out", required=True, help="results CSV (one row per encounter and arm)")
+    ap.add_argument("study", help="a study file (.toml), or a results CSV to summarise again")
+    ap.add_argument("--out", help="results CSV (one row per encounter and arm)")
     ap.add_argument("--n", type=int, default=None, help="encounters (default: the study file's n)")
     ap.add_argument("--export", default=None, help="also write the encounter set (.csv / .parquet)")
     args = ap.parse_args(argv)
     try:
+        if args.study.endswith(".csv"):
+            try:
+                results = pd.read_csv(args.study)
+            except OSError as exc:
+                raise EncounterStudyError(f"{args.study}: cannot read ({exc.strerror})") from None
+            print(summarise(results).to_string(index=False, float_format=lambda x: f"{x:.4g}"))
+            return 0
+        if not args.out:
+            raise EncounterStudyError("--out is required to fly a study")
         study = load_study(args.study)
         encs = encounters_of(study, args.n)
         if args.export:
