@@ -22,9 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from saa_core.conventions import wrap_pi
 from study.world import properties as P
 from study.world.aircraft import JSBSimAircraft
-from study.world.autopilot import wrap_pi
 from study.world.geodesy import GeodeticOrigin
 from study.world.state import AircraftState
 from study.world.vehicle import AircraftInit
