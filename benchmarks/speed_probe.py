@@ -96,14 +96,19 @@ def machinery(path: str, n_runs: int, worker_processes: int, threads: int, fligh
     import psutil
     from distributed import Client, LocalCluster
 
+    from study.mc import runner
     from study.mc.runner import run_study
+
+    def cluster():  # the runner's own local cluster (its Dask settings) where it has one
+        if hasattr(runner, "local_cluster"):
+            return runner.local_cluster(worker_processes, threads)
+        return LocalCluster(n_workers=worker_processes, threads_per_worker=threads, processes=True,
+                            host="127.0.0.1", dashboard_address=":0", silence_logs=40)
 
     study = _study(path)
     n_enc = -(-n_runs // len(study.arms))
     study = dataclasses.replace(study, n_encounters=max(study.n_encounters, n_enc))
-    with LocalCluster(n_workers=worker_processes, threads_per_worker=threads, processes=True, host="127.0.0.1",
-                      dashboard_address=":0", silence_logs=40) as cluster, Client(cluster) as client, \
-            tempfile.TemporaryDirectory() as d:  # fmt: skip
+    with cluster() as c, Client(c) as client, tempfile.TemporaryDirectory() as d:
         run_study(study, Path(d) / "warm.sqlite", client=client, max_encounters=threads, progress=False,
                   flight=flight)
         rss0 = client.run(lambda: psutil.Process().memory_info().rss)

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from study.mc.runner import run_study
+from study.mc.runner import MAX_BATCH, batch_size, run_study
 from study.mc.store import iter_runs, wait_for_rows
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -52,6 +52,21 @@ def test_distributed_cluster_matches_local_run_bit_for_bit(reference, tmp_path):
     rows = list(iter_runs(out))
     assert all(r["maneuvered"] == 0 for r in rows if r["arm_id"] == 0)
     assert any(r["maneuvered"] == 1 for r in rows if r["arm_id"] > 0 and r["threatening"])
+
+
+def test_several_runs_per_task_match_one_run_per_task_bit_for_bit(reference, tmp_path):
+    assert batch_size(12, 2) == 1  # the reference flew one run per task
+    out = tmp_path / "batched.sqlite"
+    res = run_study(EXAMPLE, out, workers=2, max_encounters=N_ENCOUNTERS, progress=False, batch=5)  # 5 + 5 + 2
+    assert (res.total, res.ok, res.failed) == (12, 12, 0)
+    assert content(out) == reference
+
+
+def test_batch_size_keeps_four_tasks_per_worker_thread_and_a_ceiling():
+    assert batch_size(600, 2) == MAX_BATCH  # the example study on 2 cores: 38 tasks
+    assert batch_size(1200, 64) == 4  # 300 tasks, 4.7 per thread
+    assert batch_size(100_000, 64) == MAX_BATCH
+    assert batch_size(3, 64) == 1
 
 
 def test_sigkill_mid_study_then_resume_loses_and_duplicates_nothing(reference, tmp_path):

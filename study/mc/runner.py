@@ -7,13 +7,19 @@ nothing but the parsed study; it flies the encounter for one arm with the encoun
 plain dict. An exception from the flight function is caught in the task and comes back as a failed run with its
 text; a worker that dies is retried by Dask (``retries``) and, if it keeps dying, stored as failed.
 
-At most ``window`` tasks are in flight (twice the worker threads), so a killed study loses at most those, and a
-study of a million encounters does not build a million futures.
+Several runs go in one task (``batch``, by default up to 16, fewer for a small study so that every worker gets
+work): the scheduler, the transfer and this process then pay once per batch, not once per run, which keeps the
+main process near 1 ms of CPU per run for a cluster of dozens of workers (``benchmarks/bench_speed.py``). A
+batch flies exactly the runs one task per run would: results do not depend on ``batch``. At most ``window``
+tasks are in flight (twice the worker threads), so a killed study loses at most ``window x batch`` runs, and a
+study of a million encounters does not build a million futures. The workers' statistical profiler is off on the
+clusters this module starts (its history grows with every task and is of no use here).
 """
 
 from __future__ import annotations
 
 import importlib
+import itertools
 import os
 import socket
 import time
@@ -29,6 +35,9 @@ from study.mc.store import ResultStore, software_version
 from study.mc.studyfile import Study, load_study
 
 DEFAULT_FLIGHT = "study.mc.flight:fly"
+MAX_BATCH = 16
+# Dask settings of the clusters this module starts: no statistical profiler (its history grows per task).
+CLUSTER_CONFIG = {"distributed.worker.profile.enabled": False}
 _FLIGHT_CACHE: dict[str, Callable] = {}
 
 
@@ -44,9 +53,13 @@ def resolve_flight(spec: str) -> Callable[[dict, dict, int], dict]:
     return fn
 
 
-def fly_one(study: Study, index: int, arm: dict[str, Any], flight: str = DEFAULT_FLIGHT) -> dict[str, Any]:
-    """Sample encounter ``index``, fly it for ``arm``; never raises for a flight that fails (status 'failed')."""
-    record = sample_encounter(study, index)
+def fly_one(
+    study: Study, index: int, arm: dict[str, Any], flight: str = DEFAULT_FLIGHT, record: dict | None = None
+) -> dict[str, Any]:
+    """Sample encounter ``index`` (unless its ``record`` is given), fly it for ``arm``; never raises for a flight
+    that fails (status 'failed')."""
+    if record is None:
+        record = sample_encounter(study, index)
     seed = int(record["flight_seed"])
     started = time.perf_counter()
     metrics: dict[str, Any] = {}
@@ -68,6 +81,32 @@ def fly_one(study: Study, index: int, arm: dict[str, Any], flight: str = DEFAULT
         "worker": f"{socket.gethostname()}:{os.getpid()}",
         "software_version": software_version(),
     }
+
+
+def fly_batch(study: Study, items: list[tuple[int, dict[str, Any]]], flight: str = DEFAULT_FLIGHT) -> list[dict]:
+    """``fly_one`` for each ``(index, arm)`` of one task, each encounter sampled once."""
+    records: dict[int, dict] = {}
+    runs = []
+    for index, arm in items:
+        if index not in records:
+            records[index] = sample_encounter(study, index)
+        runs.append(fly_one(study, index, arm, flight, record=records[index]))
+    return runs
+
+
+def batch_size(total: int, threads: int) -> int:
+    """Runs per task: up to ``MAX_BATCH``, and at least four tasks per worker thread (load balance at the end)."""
+    return max(1, min(MAX_BATCH, total // (4 * max(1, threads))))
+
+
+def local_cluster(n_workers: int, threads_per_worker: int = 1):
+    """The local ``distributed.LocalCluster`` of a study (processes on 127.0.0.1, ``CLUSTER_CONFIG``)."""
+    import dask
+    from distributed import LocalCluster
+
+    with dask.config.set(CLUSTER_CONFIG):
+        return LocalCluster(n_workers=n_workers, threads_per_worker=threads_per_worker, processes=True,
+                            host="127.0.0.1", dashboard_address=":0", silence_logs=40)
 
 
 @dataclass
@@ -94,13 +133,11 @@ def _pending(study: Study, n_encounters: int, done: set[tuple[int, int]]) -> Ite
 
 
 def _client(scheduler: str | None, workers: int | None):
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     if scheduler:
         return Client(scheduler), None
-    n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=":0", silence_logs=40)
+    cluster = local_cluster(workers or os.cpu_count() or 1)
     return Client(cluster), cluster
 
 
@@ -117,10 +154,12 @@ def run_study(
     flight: str = DEFAULT_FLIGHT,
     retries: int = 2,
     client=None,
+    batch: int | None = None,
 ) -> StudyRun:
     """Fly every (encounter, arm) of ``study`` not yet in ``out``; see the module docstring.
 
-    ``client`` (an existing ``distributed.Client``) takes precedence over ``scheduler`` and ``workers``.
+    ``client`` (an existing ``distributed.Client``) takes precedence over ``scheduler`` and ``workers``;
+    ``batch``: runs per Dask task (default ``batch_size``).
     """
     from tqdm import tqdm
 
@@ -129,6 +168,8 @@ def run_study(
     n_enc = study.n_encounters if max_encounters is None else min(int(max_encounters), study.n_encounters)
     if n_enc < 1:
         raise ValueError(f"--encounters must be >= 1, got {max_encounters}")
+    if batch is not None and int(batch) < 1:
+        raise ValueError(f"batch must be >= 1, got {batch}")
     started = time.perf_counter()
     store = ResultStore(out)
     own_client = own_cluster = None
@@ -141,7 +182,7 @@ def run_study(
             if client is None:
                 own_client, own_cluster = _client(scheduler, workers)
                 client = own_client
-            ok, failed = _fly_pending(client, study, todo, store, bar, flight, retries, workers)
+            ok, failed = _fly_pending(client, study, todo, store, bar, flight, retries, workers, batch, total - skipped)
         bar.close()
         return StudyRun(Path(out), total, skipped, ok, failed, time.perf_counter() - started)
     finally:
@@ -165,42 +206,44 @@ def _open(store: ResultStore, study: Study, n_enc: int, resume: bool,
 
 
 def _fly_pending(client, study: Study, todo: Iterator[tuple[int, dict]], store: ResultStore, bar, flight: str,
-                 retries: int, workers: int | None) -> tuple[int, int]:
-    """Fly ``todo`` on ``client`` with at most ``window`` tasks in flight, storing each run as it finishes;
-    ``(ok, failed)``."""
+                 retries: int, workers: int | None, batch: int | None, n_todo: int) -> tuple[int, int]:
+    """Fly ``todo`` on ``client`` in tasks of ``batch`` runs with at most ``window`` tasks in flight, storing each
+    run as its task finishes; ``(ok, failed)``."""
     from distributed import as_completed
 
     threads = sum(client.nthreads().values()) or (workers or 1)
     window = max(4, 2 * threads)
+    per_task = batch_size(n_todo, threads) if batch is None else int(batch)
     token = uuid.uuid4().hex[:8]
-    submitted: dict[Any, tuple[int, dict]] = {}
+    submitted: dict[Any, list[tuple[int, dict]]] = {}
 
     def submit_next():
-        item = next(todo, None)
-        if item is None:
+        items = list(itertools.islice(todo, per_task))
+        if not items:
             return None
-        index, arm = item
-        fut = client.submit(fly_one, study, index, arm, flight, key=f"saa-mc-{token}-{index}-{arm['arm_id']}",
+        index, arm = items[0]
+        fut = client.submit(fly_batch, study, items, flight, key=f"saa-mc-{token}-{index}-{arm['arm_id']}",
                             pure=False, retries=retries)
-        submitted[fut.key] = item
+        submitted[fut.key] = items
         return fut
 
     initial = [f for f in (submit_next() for _ in range(window)) if f is not None]
     ok = failed = 0
     ac = as_completed(initial)
     for fut in ac:
-        index, arm = submitted.pop(fut.key)
+        items = submitted.pop(fut.key)
         try:
-            run = fut.result()
+            runs = fut.result()
         except Exception as exc:  # the task itself failed: worker died too often, or sampling raised
-            run = _failed_run(study, index, arm, exc)
+            runs = [_failed_run(study, index, arm, exc) for index, arm in items]
         fut.release()
-        store.write_run(run)
-        if run["status"] == "ok":
-            ok += 1
-        else:
-            failed += 1
-        bar.update(1)
+        for run in runs:
+            store.write_run(run)
+            if run["status"] == "ok":
+                ok += 1
+            else:
+                failed += 1
+        bar.update(len(runs))
         if failed:
             bar.set_postfix(failed=failed, refresh=False)
         nxt = submit_next()
