@@ -9,7 +9,7 @@ import sys
 
 # Sub-command name -> module under study.cli; each module defines ``register(subparsers)`` which adds its
 # parser and sets ``func`` (called with the parsed namespace, returns an exit code).
-COMMANDS = ("demo", "fly", "run", "mc", "report", "export")
+COMMANDS = ("demo", "fly", "run", "mc", "report", "export", "sensor")
 
 
 def build_parser() -> argparse.ArgumentParser:

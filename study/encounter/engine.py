@@ -34,7 +34,7 @@ from study.encounter.scenario import Logic, Scenario, check_flyable
 from study.errors import AircraftDiverged
 from study.world.autopilot import TurnMode
 from study.world.guidance import PathFollower, StraightPath
-from study.world.sensor import CameraSensor, undistort_to_bearing
+from study.world.sensor import make_sensor, undistort_to_bearing
 from study.world.vehicle import AircraftInit, FlightModel, Vehicle
 
 
@@ -198,7 +198,7 @@ class _Flight:
         self.scenario, self.saa_on = scenario, saa_on
         self.dt_s = 1.0 / scenario.sensor.frame_rate_hz
         self.n_frames = int(math.floor(scenario.duration_s / self.dt_s + 1e-9)) + 1
-        self.sensor = CameraSensor(scenario.sensor, np.random.default_rng(run_seed))
+        self.sensor = make_sensor(scenario.sensor, np.random.default_rng(run_seed))
         self.onboard = _Onboard(scenario, self.dt_s)
         self.path = planned_path(scenario.host, scenario.saa)
         self.host = make_vehicle(scenario.host, scenario, "host", run_seed)

@@ -16,6 +16,11 @@ Per frame (called at the camera frame times, ``SensorParams.frame_rate_hz``):
 8. Latency: a detection captured at ``t`` is delivered at the first frame at or after ``t + latency_s``; it keeps its
    capture time. If several are due at once (irregular calls), the newest is delivered and older ones dropped.
 
+With a sensor profile (``SensorParams.profile``) steps 3-4 are the profile's statistical detector instead
+(``study.world.detector_model``: Markov persistence, acquisition, false tracks, dropout bursts) and draw their own
+fixed block; without one the detector is the pixel-size logistic above. Apparent size uses
+``SensorParams.angular_fx_px`` (the imaged field's pinhole), so a lens preset does not change detection range.
+
 Randomness: every frame draws the same fixed block of numbers from the ``numpy.random.Generator`` passed in, whatever
 happens in it, so runs that differ only in, say, the noise level see the same detections and false alarms (common
 random numbers) and a seed reproduces a run exactly.
@@ -30,10 +35,12 @@ from functools import lru_cache
 
 import numpy as np
 
-from saa_core.conventions import rotation_body_from_ned
+from saa_core.conventions import body_from_ned_rows, rotate
 from saa_core.types import Bearing
+from study.world.detector_model import ProfileDetector
 from study.world.lens import Lens
 from study.world.sensor_params import SensorParams
+from study.world.sensor_profile import load_profile
 from study.world.state import AircraftState
 
 __all__ = [
@@ -42,6 +49,7 @@ __all__ = [
     "SensorParams",
     "apparent_size_px",
     "detection_probability",
+    "make_sensor",
     "undistort_to_bearing",
 ]
 
@@ -102,10 +110,19 @@ class CameraSensor:
         self._lens = _lens_of(params)
         self._camera = self._lens.camera
         self._fx_px = self._camera.fx_px
+        self._fy_px = self._camera.fy_px
+        self._cx_px, self._cy_px = self._camera.cx_px, self._camera.cy_px
+        self._angular_fx_px = params.angular_fx_px
         self._width_px = float(params.width_px)
         self._height_px = float(params.height_px)
         self._pending: deque[PixelDetection] = deque()
         self._last_t_s = -math.inf
+        self._model = None
+        if params.profile:
+            self._model = ProfileDetector(
+                load_profile(params.profile), params.background, params.frame_period_s, self._width_px,
+                self._height_px, self._angular_fx_px,
+            )
 
     @property
     def lens(self) -> Lens:
@@ -114,22 +131,34 @@ class CameraSensor:
     def imaged_pixel(
         self, host: AircraftState, intruder_position_ned_m: np.ndarray
     ) -> tuple[tuple[float, float] | None, float]:
-        """Noiseless imaged pixel of the intruder (None if not visible) and its range (m)."""
-        R_bn = rotation_body_from_ned(host.roll_rad, host.pitch_rad, host.yaw_rad)
-        p_b = R_bn @ (np.asarray(intruder_position_ned_m, dtype=float) - host.position_ned_m)
-        range_m = float(np.linalg.norm(p_b))
-        pixel = self._lens.project(p_b)
-        if pixel is None:
-            return None, range_m
-        u_px, v_px = pixel
+        """Noiseless imaged pixel of the intruder (None if not visible) and its range (m). Scalar float code: it runs
+        every frame of every Monte Carlo encounter."""
+        p_int, p_host = intruder_position_ned_m, host.position_ned_m
+        x_b, y_b, z_b = rotate(
+            body_from_ned_rows(host.roll_rad, host.pitch_rad, host.yaw_rad),
+            float(p_int[0]) - float(p_host[0]), float(p_int[1]) - float(p_host[1]), float(p_int[2]) - float(p_host[2]),
+        )
+        range_m = math.sqrt(x_b * x_b + y_b * y_b + z_b * z_b)
+        if self._lens.enabled:
+            pixel = self._lens.project((x_b, y_b, z_b))
+            if pixel is None:
+                return None, range_m
+            u_px, v_px = pixel
+        else:
+            if x_b <= 0.0:
+                return None, range_m
+            u_px = self._cx_px + self._fx_px * y_b / x_b  # the pinhole of saa_core.camera, without arrays
+            v_px = self._cy_px + self._fy_px * z_b / x_b
         if not (0.0 <= u_px <= self._width_px and 0.0 <= v_px <= self._height_px):
             return None, range_m
-        return pixel, range_m
+        return (u_px, v_px), range_m
 
     def capture(
         self, t_s: float, host: AircraftState, intruder_position_ned_m: np.ndarray, intruder_span_m: float
     ) -> PixelDetection | None:
         """What the detector reports for the frame captured at ``t_s`` (before latency)."""
+        if self._model is not None:
+            return self._capture_profile(t_s, host, intruder_position_ned_m, intruder_span_m)
         p = self.params
         draws = self._rng.random(6)  # detect, dropout, false alarm, override, false-alarm u, false-alarm v
         noise = self._rng.standard_normal(2)
@@ -137,7 +166,7 @@ class CameraSensor:
         pixel, range_m = self.imaged_pixel(host, intruder_position_ned_m)
         true_detected = False
         if pixel is not None and range_m <= p.max_detection_range_m:
-            size_px = apparent_size_px(intruder_span_m, range_m, self._fx_px)
+            size_px = apparent_size_px(intruder_span_m, range_m, self._angular_fx_px)
             true_detected = draws[0] < detection_probability(size_px, p.detection_p50_px, p.detection_scale_px)
         false_alarm = draws[2] < p.false_alarm_rate_per_frame
 
@@ -149,6 +178,26 @@ class CameraSensor:
             return None
         u_px = min(max(pixel[0] + p.pixel_noise_px * float(noise[0]), 0.0), self._width_px)
         v_px = min(max(pixel[1] + p.pixel_noise_px * float(noise[1]), 0.0), self._height_px)
+        return PixelDetection(t_s, u_px, v_px, False)
+
+    def _capture_profile(
+        self, t_s: float, host: AircraftState, intruder_position_ned_m: np.ndarray, intruder_span_m: float
+    ) -> PixelDetection | None:
+        p = self.params
+        model = self._model
+        draws = self._rng.random(model.N_UNIFORM)
+        normals = self._rng.standard_normal(model.N_NORMAL)
+        pixel, range_m = self.imaged_pixel(host, intruder_position_ned_m)
+        visible = pixel is not None and range_m <= p.max_detection_range_m
+        true_reported, false_px, burst = model.step(draws, normals, visible, intruder_span_m, range_m)
+        if burst or draws[1] < p.dropout_probability:
+            return None
+        if false_px is not None and (not true_reported or draws[3] < p.false_alarm_override_probability):
+            return PixelDetection(t_s, false_px[0], false_px[1], True)
+        if not true_reported:
+            return None
+        u_px = min(max(pixel[0] + p.pixel_noise_px * float(normals[0]), 0.0), self._width_px)
+        v_px = min(max(pixel[1] + p.pixel_noise_px * float(normals[1]), 0.0), self._height_px)
         return PixelDetection(t_s, u_px, v_px, False)
 
     def frame(
@@ -171,3 +220,12 @@ class CameraSensor:
         while self._pending and self._pending[0].t_s + latency_s <= t_s + _TIME_TOL_S:
             delivered = self._pending.popleft()
         return delivered
+
+
+def make_sensor(params: SensorParams, rng: np.random.Generator) -> CameraSensor:
+    """The encounter's camera: the statistical detector, or the image pipeline in the loop (``pipeline = "image"``)."""
+    if params.pipeline == "image":
+        from study.world.imaging.in_loop import ImageCameraSensor
+
+        return ImageCameraSensor(params, rng)
+    return CameraSensor(params, rng)

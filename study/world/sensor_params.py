@@ -14,7 +14,8 @@ from typing import Any
 
 from saa_core.camera import PinholeCamera
 from study.checks import is_real
-from study.world.lens import check_distortion, pinhole_fov_for_visible_fov
+from study.world.lens import check_distortion, fold_radius, pinhole_fov_for_visible_fov, radial_map
+from study.world.sensor_profile import BACKGROUNDS, load_profile
 
 # Wide-angle action-camera lens profile (OpenCV k1, k2; p1 = p2 = k3 = 0), fitted to a GoPro HERO4 Black in its
 # "Wide" mode: a user-reported OpenCV/Matlab calibration of that camera (1280 x 720, fx = 582.2 px, fy = 582.5 px;
@@ -29,6 +30,7 @@ ACTION_CAMERA_VISIBLE_HFOV_RAD = math.radians(110.0)
 ACTION_CAMERA_VISIBLE_VFOV_RAD = math.radians(70.0)
 
 PRESETS = ("pinhole", "wide_angle_action_camera")
+PIPELINES = ("statistical", "image")
 _DEGREE_KEYS = {"hfov_deg": "hfov_rad", "vfov_deg": "vfov_rad"}
 
 
@@ -79,6 +81,13 @@ class SensorParams:
     p1: float = 0.0
     p2: float = 0.0
     k3: float = 0.0
+    # Sensor profile (study/sensors/<profile>.toml, written by `saa sensor calibrate`): when set, detection follows
+    # the profile's statistical detector (detection_p50_px, detection_scale_px and false_alarm_rate_per_frame are
+    # not used); background selects its per-background numbers. "" is the pixel-size logistic above.
+    profile: str = ""
+    background: str = "blue_sky"
+    # "statistical": the fast detector model (Monte Carlo); "image": render and detect every frame (in the loop).
+    pipeline: str = "statistical"
 
     def __post_init__(self) -> None:
         for name in ("width_px", "height_px"):
@@ -100,6 +109,19 @@ class SensorParams:
             raise ValueError(f"distortion_enabled must be true or false, got {self.distortion_enabled!r}")
         for name in ("k1", "k2", "p1", "p2", "k3"):
             _check(name, getattr(self, name), -100.0, 100.0)
+        if self.background not in BACKGROUNDS:
+            raise ValueError(f"background must be one of {', '.join(BACKGROUNDS)}, got {self.background!r}")
+        if self.pipeline not in PIPELINES:
+            raise ValueError(f"pipeline must be one of {', '.join(PIPELINES)}, got {self.pipeline!r}")
+        if not isinstance(self.profile, str):
+            raise ValueError(f"profile must be a profile name (string), got {self.profile!r}")
+        if self.profile:
+            try:
+                load_profile(self.profile)
+            except ValueError as exc:
+                raise ValueError(f"profile: {exc}") from None
+            if self.false_alarm_rate_per_frame > 0.0:
+                raise ValueError("false_alarm_rate_per_frame must be 0 with a profile (its false tracks replace it)")
         if self.distortion_enabled:
             problem = _distortion_problem(self.camera(), self.dist_coeffs())
             if problem is not None:
@@ -114,6 +136,17 @@ class SensorParams:
         return PinholeCamera(
             width_px=self.width_px, height_px=self.height_px, hfov_rad=self.hfov_rad, vfov_rad=self.vfov_rad
         )
+
+    @property
+    def angular_fx_px(self) -> float:
+        """Pixels per radian that detection uses: the focal length of the pinhole camera spanning the *imaged*
+        horizontal field with this resolution. Equal to ``fx`` without distortion; with a barrel lens it is the
+        visible field's pinhole, not ``K``'s longer focal length, so a lens preset that keeps the field and the
+        resolution keeps the detection range (detection depends on angular size; only resolution changes it)."""
+        fx = self.camera().fx_px
+        if not self.distortion_enabled:
+            return fx
+        return (self.width_px / 2.0) / _ideal_radius(self.width_px / 2.0 / fx, self.k1, self.k2, self.k3)
 
     def dist_coeffs(self) -> tuple[float, float, float, float, float]:
         """OpenCV ``distCoeffs`` order ``(k1, k2, p1, p2, k3)``."""
@@ -167,6 +200,16 @@ class SensorParams:
         if preset == "wide_angle_action_camera":
             return cls.wide_angle_action_camera(**values)
         raise ValueError(f"preset must be one of {', '.join(PRESETS)}, got {preset!r}")
+
+
+@lru_cache(maxsize=32)
+def _ideal_radius(distorted: float, k1: float, k2: float, k3: float) -> float:
+    """Normalized ideal radius that the radial model maps to ``distorted`` (bisection; increasing below the fold)."""
+    lo, hi = 0.0, min(fold_radius(k1, k2, k3), 10.0)
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if radial_map(mid, k1, k2, k3) < distorted else (lo, mid)
+    return 0.5 * (lo + hi)
 
 
 @lru_cache(maxsize=32)

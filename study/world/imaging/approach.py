@@ -18,7 +18,7 @@ from study.world.imaging.detector import Detector
 from study.world.imaging.hmm import DEFAULT_DESIGN, HMMDesign
 
 WINDOW_PX = 256
-GATE_PX = 3.0  # a report within this distance of the true pixel is the target; farther is a false track
+GATE_PX = 3.0  # a report within this distance (or half the target's span) of the true pixel is the target
 FRAME_RATE_HZ = 10.0
 
 
@@ -69,7 +69,7 @@ def fly_approach(
         image = scene.render(sky, (0, 0), (u, v), size, c, rng)
         detector.frame(image)
         out.range_m[k], out.size_px[k], out.contrast[k] = r, size[0], abs(c)
-        _score(out, k, detector, (u, v))
+        _score(out, k, detector, (u, v), max(GATE_PX, 0.5 * size[0]))
     return out
 
 
@@ -96,8 +96,9 @@ def _empty(n: int) -> FrameRecord:
     )
 
 
-def _score(out: FrameRecord, k: int, detector: Detector, truth: tuple[float, float] | None) -> None:
+def _score(out: FrameRecord, k: int, detector: Detector, truth: tuple[float, float] | None,
+           gate_px: float = GATE_PX) -> None:
     peak = detector.last
     out.statistic[k] = peak.statistic
     out.peak_u_px[k], out.peak_v_px[k] = peak.u_px, peak.v_px
-    out.on_target[k] = truth is not None and math.hypot(peak.u_px - truth[0], peak.v_px - truth[1]) <= GATE_PX
+    out.on_target[k] = truth is not None and math.hypot(peak.u_px - truth[0], peak.v_px - truth[1]) <= gate_px

@@ -43,11 +43,11 @@ class Detector:
     """CMO pre-filter plus HMM filter bank over a region of fixed shape (rows, cols)."""
 
     def __init__(self, shape: tuple[int, int], design: HMMDesign = DEFAULT_DESIGN,
-                 element_px: int = STRUCTURING_ELEMENT_PX) -> None:
+                 element_px: int = STRUCTURING_ELEMENT_PX, spread_px: float = 0.0) -> None:
         self.shape = shape
         self.design = design
         self.element_px = element_px
-        self.bank = HMMFilterBank(shape, design)
+        self.bank = HMMFilterBank(shape, design, spread_px)
         self._origin: tuple[int, int] | None = None
         self.last: ImageDetection | None = None
 

@@ -82,15 +82,21 @@ DEFAULT_DESIGN = HMMDesign()
 
 
 class HMMFilterBank:
-    """The bank over a fixed-size region; ``shift`` moves the region (windowed mode) and carries the state along."""
+    """The bank over a fixed-size region; ``shift`` moves the region (windowed mode) and carries the state along.
 
-    def __init__(self, shape: tuple[int, int], design: HMMDesign = DEFAULT_DESIGN) -> None:
+    ``spread_px > 0`` replaces the bank by one filter whose motion model is a Gaussian diffusion of that sigma per
+    update: for a search that updates every few frames, during which a target moves several pixels.
+    """
+
+    def __init__(self, shape: tuple[int, int], design: HMMDesign = DEFAULT_DESIGN, spread_px: float = 0.0) -> None:
         self.design = design
         self.shape = shape
+        self.spread_px = spread_px
         n = shape[0] * shape[1]
         self._floor = np.float32(design.eps / n)
-        self.alpha = [np.full(shape, 1.0 / n, np.float32) for _ in PATCHES]
-        self.eta = np.zeros(len(PATCHES))
+        n_filters = 1 if spread_px > 0.0 else len(PATCHES)
+        self.alpha = [np.full(shape, 1.0 / n, np.float32) for _ in range(n_filters)]
+        self.eta = np.zeros(n_filters)
 
     def reset(self) -> None:
         n = self.shape[0] * self.shape[1]
@@ -113,8 +119,11 @@ class HMMFilterBank:
         """One frame of scores; returns (largest test statistic, index of its filter)."""
         d = self.design
         lr = np.exp(d.mu * np.minimum(score, Z_CLIP) - 0.5 * d.mu**2).astype(np.float32)
-        for i, patch in enumerate(PATCHES):
-            pred = cv2.filter2D(self.alpha[i], -1, patch, borderType=cv2.BORDER_CONSTANT)
+        for i in range(len(self.alpha)):
+            if self.spread_px > 0.0:
+                pred = cv2.GaussianBlur(self.alpha[i], (0, 0), sigmaX=self.spread_px, borderType=cv2.BORDER_CONSTANT)
+            else:
+                pred = cv2.filter2D(self.alpha[i], -1, PATCHES[i], borderType=cv2.BORDER_CONSTANT)
             pred *= np.float32(1.0 - d.eps)
             pred += self._floor
             post = pred * lr

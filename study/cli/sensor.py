@@ -1,0 +1,118 @@
+"""``saa sensor calibrate --name NAME``: fit a sensor profile to the image pipeline; ``saa sensor show NAME``."""
+
+from __future__ import annotations
+
+import shlex
+import sys
+from pathlib import Path
+
+
+def register(sub) -> None:
+    p = sub.add_parser("sensor", help="calibrate or show a sensor profile (study/sensors/<name>.toml)",
+                       description="Sensor profiles: the statistical detector fitted to the image-level CMO-HMM "
+                                   "pipeline (docs/sensor.md).")
+    actions = p.add_subparsers(dest="action", metavar="ACTION")
+    c = actions.add_parser("calibrate", help="fly synthetic approaches through the image pipeline and fit a profile")
+    c.add_argument("--name", required=True, help="profile name: writes study/sensors/<name>.toml")
+    c.add_argument("--approaches", type=int, default=8, help="approaches per class and background (default 8)")
+    c.add_argument("--sky-frames", type=int, default=3000,
+                   help="target-free frames per background for false tracks (default 3000)")
+    c.add_argument("--false-tracks-per-hour", type=float, default=1.0,
+                   help="false-track budget that sets the detector threshold (default 1.0)")
+    c.add_argument("--seed", type=int, default=1)
+    c.add_argument("--out", default=None, help="write here instead of study/sensors/<name>.toml")
+    c.add_argument("--records", default=None, help="also save the approaches' per-frame records here (.npz)")
+    c.set_defaults(func=_calibrate)
+    s = actions.add_parser("show", help="print a profile's ranges at P(detect) 0.5 and 0.9 per class and background")
+    s.add_argument("name")
+    s.set_defaults(func=_show)
+    m = actions.add_parser("compare", help="fly encounters with the image pipeline in the loop and with the "
+                                           "statistical detector; compare detection range and NMAC")
+    m.add_argument("--profile", default="realistic", help="sensor profile (default realistic)")
+    m.add_argument("--background", default="blue_sky", choices=("blue_sky", "clutter"))
+    m.add_argument("--encounters", type=int, default=50)
+    m.add_argument("--scenario", default="paper-1-head-on", help="base scenario (host, aircraft, SAA, dynamics)")
+    m.add_argument("--dynamics", default=None, choices=("jsbsim", "kinematic"), help="override the dynamics")
+    m.add_argument("--seed", type=int, default=7)
+    m.set_defaults(func=_compare)
+    p.set_defaults(func=lambda args: (p.print_help(), 0)[1])
+
+
+def _calibrate(args) -> int:
+    from study.world.calibration import calibrate, profile_toml
+    from study.world.sensor_params import SensorParams
+    from study.world.sensor_profile import PROFILE_DIR, parse_profile
+
+    for flag, value, lo in (("--approaches", args.approaches, 1), ("--sky-frames", args.sky_frames, 500)):
+        if value < lo:
+            print(f"saa sensor calibrate: {flag} must be >= {lo}, got {value}", file=sys.stderr)
+            return 2
+    if not args.false_tracks_per_hour > 0.0:
+        print("saa sensor calibrate: --false-tracks-per-hour must be > 0", file=sys.stderr)
+        return 2
+    if not args.name.replace("_", "").replace("-", "").isalnum():
+        print(f"saa sensor calibrate: --name must be letters, digits, - or _, got {args.name!r}", file=sys.stderr)
+        return 2
+    fx = SensorParams().camera().fx_px
+    command = "saa sensor calibrate " + " ".join(shlex.quote(a) for a in sys.argv[sys.argv.index("calibrate") + 1:]) \
+        if "calibrate" in sys.argv else f"saa sensor calibrate --name {args.name}"
+    try:
+        cal = calibrate(fx, args.approaches, args.sky_frames, args.seed, args.false_tracks_per_hour,
+                        progress=lambda m: print(m, flush=True))
+    except ValueError as exc:
+        print(f"saa sensor calibrate: {exc}", file=sys.stderr)
+        return 2
+    text = profile_toml(cal, args.name, command, "calibrated on the image pipeline, paper camera 1920 x 1080, 110 deg")
+    out = Path(args.out) if args.out else PROFILE_DIR / f"{args.name}.toml"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    import tomllib
+
+    parse_profile(tomllib.loads(text), str(out))  # what we write must read back
+    out.write_text(text)
+    print(f"wrote {out}")
+    if args.records:
+        import numpy as np
+
+        arrays = {f"{c}.{b}.{f}": getattr(r, f) for (c, b), r in cal.records.items() for f in r.__annotations__}
+        np.savez_compressed(args.records, **arrays)
+        print(f"wrote {args.records}")
+    return 0
+
+
+def _show(args) -> int:
+    from study.world.sensor_profile import BACKGROUNDS, load_profile
+
+    try:
+        prof = load_profile(args.name)
+    except ValueError as exc:
+        print(f"saa sensor show: {exc}", file=sys.stderr)
+        return 2
+    print(f"{prof.path}: fx {prof.fx_px:.1f} px, persistence {prof.markov_persistence:.3f}, "
+          f"acquisition {prof.acquisition_frames} frames")
+    print(f"{'class':<12}{'background':<11}{'R(0.5) m':>10}{'R(0.9) m':>10}{'false/h':>9}")
+    for cls in prof.classes:
+        for bg in BACKGROUNDS:
+            print(f"{cls.name:<12}{bg:<11}{prof.range_at(cls, bg, 0.5):>10.0f}{prof.range_at(cls, bg, 0.9):>10.0f}"
+                  f"{prof.false_tracks_per_hour[bg]:>9.2f}")
+    return 0
+
+
+def _compare(args) -> int:
+    import dataclasses
+
+    from study.encounter.scenario import load_scenario
+    from study.encounter.sensor_compare import compare, summary
+
+    if args.encounters < 1:
+        print(f"saa sensor compare: --encounters must be >= 1, got {args.encounters}", file=sys.stderr)
+        return 2
+    try:
+        base = load_scenario(args.scenario)
+        sensor = dataclasses.replace(base.sensor, profile=args.profile, background=args.background)
+    except ValueError as exc:
+        print(f"saa sensor compare: {exc}", file=sys.stderr)
+        return 2
+    base = dataclasses.replace(base, sensor=sensor, dynamics=args.dynamics or base.dynamics)
+    pairs = compare(base, args.encounters, args.seed, progress=lambda msg: print(msg, flush=True))
+    print(summary(pairs))
+    return 0

@@ -1,0 +1,128 @@
+"""Fit the statistical detector (``study.world.detector_model``) to per-frame records of a detector's output.
+
+Records (``study.world.imaging.approach.FrameRecord``) come from the image pipeline or, for checking the fit, from
+the statistical model itself. Fits:
+
+- detection: the logistic ``p(x)`` (``p50``, ``scale`` in ln x) and the Markov persistence ``rho``, jointly by
+  maximum likelihood of each run's detection sequence (first frame ``p``, then ``p + rho (1 - p)`` after a detection
+  and ``p (1 - rho)`` after a miss);
+- false tracks: onsets (a false report after a frame without one) per frame, scaled to a full frame per hour; their
+  mean duration and the spread of their image velocity; for a detector whose false tracks are too rare to count at
+  its threshold, the onset rate is extrapolated from a ladder of lower thresholds (log-linear tail);
+- acquisition: frames from a target's appearance to its first report.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize
+
+
+@dataclass(frozen=True)
+class DetectionFit:
+    p50: float
+    scale: float
+    rho: float
+    n_frames: int
+
+
+def fit_detection(x: np.ndarray, detected: np.ndarray, run: np.ndarray) -> DetectionFit:
+    """Joint maximum-likelihood fit of (p50, scale, rho) to detection sequences (frames with x > 0)."""
+    keep = x > 0.0
+    lx, d, r = np.log(x[keep]), detected[keep].astype(float), run[keep]
+    first = np.ones(len(d), bool)
+    first[1:] = r[1:] != r[:-1]
+    prev = np.zeros(len(d), bool)
+    prev[1:] = d[:-1] > 0.5
+    prev &= ~first
+
+    def nll(theta):
+        m, log_s, logit_rho = theta
+        s = math.exp(log_s)
+        rho = 1.0 / (1.0 + math.exp(-logit_rho))
+        p = 0.5 * (1.0 + np.tanh(0.5 * (lx - m) / s))  # logistic, overflow-free
+        p_now = np.where(first, p, np.where(prev, p + rho * (1.0 - p), p * (1.0 - rho)))
+        p_now = np.clip(p_now, 1e-12, 1.0 - 1e-12)
+        return -float(np.sum(d * np.log(p_now) + (1.0 - d) * np.log1p(-p_now)))
+
+    m0 = float(np.median(lx[d > 0.5])) if np.any(d > 0.5) else float(np.median(lx))
+    best = None
+    for rho0 in (-1.0, 1.0, 3.0):
+        res = minimize(nll, np.array([m0, math.log(0.3), rho0]), method="Nelder-Mead",
+                       options={"xatol": 1e-5, "fatol": 1e-6, "maxiter": 4000})
+        if best is None or res.fun < best.fun:
+            best = res
+    m, log_s, logit_rho = best.x
+    return DetectionFit(math.exp(m), math.exp(log_s), 1.0 / (1.0 + math.exp(-logit_rho)), int(keep.sum()))
+
+
+@dataclass(frozen=True)
+class FalseTrackFit:
+    per_hour: float  # onsets per full frame per hour
+    n_tracks: int
+    exposure_h: float  # full-frame hours watched
+    mean_duration_s: float
+    speed_px_s: float  # standard deviation of the image velocity per axis
+
+
+def false_tracks(false: np.ndarray, u: np.ndarray, v: np.ndarray, run: np.ndarray, frame_period_s: float,
+                 area_fraction: float = 1.0) -> FalseTrackFit:
+    """Count false tracks (maximal runs of false reports within a run) on frames covering ``area_fraction`` of a
+    full frame; the rate is per full frame per hour (false tracks scale with the area watched)."""
+    starts, ends = _runs(false, run)
+    exposure_h = len(false) * frame_period_s * area_fraction / 3600.0
+    durations = (ends - starts) * frame_period_s
+    speeds = []
+    for a, b in zip(starts, ends, strict=True):
+        if b - a >= 3:
+            t = (b - 1 - a) * frame_period_s
+            speeds += [(u[b - 1] - u[a]) / t, (v[b - 1] - v[a]) / t]
+    return FalseTrackFit(
+        per_hour=len(starts) / exposure_h if exposure_h > 0 else math.nan,
+        n_tracks=len(starts),
+        exposure_h=exposure_h,
+        mean_duration_s=float(durations.mean()) if len(durations) else math.nan,
+        speed_px_s=float(np.sqrt(np.mean(np.square(speeds)))) if speeds else 0.0,
+    )
+
+
+def _runs(flag: np.ndarray, run: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Start and end (exclusive) indices of maximal runs of True that do not cross a run boundary."""
+    f = flag.astype(bool)
+    boundary = np.ones(len(f), bool)
+    boundary[1:] = run[1:] != run[:-1]
+    prev = np.zeros(len(f), bool)
+    prev[1:] = f[:-1]
+    start = f & (~prev | boundary)
+    nxt_boundary = np.ones(len(f), bool)
+    nxt_boundary[:-1] = boundary[1:]
+    nxt = np.zeros(len(f), bool)
+    nxt[:-1] = f[1:]
+    end = f & (~nxt | nxt_boundary)
+    return np.flatnonzero(start), np.flatnonzero(end) + 1
+
+
+TAIL_POINTS = 4
+
+
+def extrapolated_onsets(statistic: np.ndarray, run: np.ndarray, taus: np.ndarray, tau: float,
+                        min_count: int = 3) -> tuple[float, float, int]:
+    """Onsets per frame at ``tau`` from a log-linear fit of onset counts at the ladder ``taus``: the decreasing
+    tail's points with at least ``min_count`` onsets, the highest ``TAIL_POINTS`` of them. Also returns the decay
+    per unit threshold and the number of ladder points used."""
+    counts = np.array([len(_runs(statistic >= t, run)[0]) for t in taus], float)
+    # Only the tail: above the threshold of most onsets (below it, runs merge and onsets fall again).
+    ok = (counts >= min_count) & (taus >= taus[int(np.argmax(counts))])
+    ok[np.flatnonzero(ok)[:-TAIL_POINTS]] = False  # the highest thresholds: the tail steepens as it goes
+    if ok.sum() < 2:
+        raise ValueError("too few false-track onsets to extrapolate the tail: watch more frames")
+    slope, intercept = np.polyfit(taus[ok], np.log(counts[ok] / len(statistic)), 1)
+    return float(math.exp(intercept + slope * tau)), float(slope), int(ok.sum())
+
+
+def acquisition_frames(first_report_frame: np.ndarray) -> int:
+    """Frames without a report before the first one (median over pop-in runs; frame index 0 = the first frame)."""
+    return int(np.median(first_report_frame))

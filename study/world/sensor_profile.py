@@ -1,0 +1,154 @@
+"""Named sensor profiles: the statistical detector's parameters fitted to the image pipeline (``study/sensors/``).
+
+A profile file ``study/sensors/<name>.toml`` is written by ``saa sensor calibrate`` and read here; a scenario or study
+selects it with ``[sensor] profile = "<name>"`` and ``background = "blue_sky" | "clutter"``. Layout:
+
+    [profile]            name, description, provenance, the command that regenerates it, calibration numbers:
+                         fx_px (the resolution it was fitted at), visibility_m, markov_persistence,
+                         acquisition_frames, false-track duration and speed, dropout bursts
+    [false_tracks_per_hour]  per background
+    [threshold]          the detector's test-statistic threshold per background (record of the operating point)
+    [class.<name>]       span_m, height_m, contrast (inherent C0), and per background {p50 = ..., scale = ...}:
+                         the logistic P(detect) = 1 / (1 + exp(-(ln x - ln p50) / scale)) of the target's
+                         contrast-weighted area x = (span / R fx) (height / R fx) |C(R)| (px^2): an unresolved
+                         target's integrated signal, which is what a small-target detector sees
+
+Every number is checked on reading; a bad one is a one-line error naming the file and field.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+PROFILE_DIR = Path(__file__).resolve().parents[1] / "sensors"
+BACKGROUNDS = ("blue_sky", "clutter")
+KOSCHMIEDER = 3.912  # -ln(0.02): meteorological visibility is where contrast falls to 2 %
+
+
+@dataclass(frozen=True)
+class ClassModel:
+    name: str
+    span_m: float
+    height_m: float
+    contrast: float
+    p50: dict  # background -> contrast-weighted size (px) at P = 0.5
+    scale: dict  # background -> logistic scale in ln x
+
+
+@dataclass(frozen=True)
+class SensorProfile:
+    name: str
+    fx_px: float
+    visibility_m: float
+    markov_persistence: float
+    acquisition_frames: int
+    false_tracks_per_hour: dict
+    false_track_mean_duration_s: float
+    false_track_speed_px_s: float
+    dropout_burst_rate_hz: float
+    dropout_burst_mean_s: float
+    classes: tuple[ClassModel, ...]
+    path: str
+    threshold: dict  # background -> the image detector's threshold (used by the in-the-loop image pipeline)
+
+    def class_for_span(self, span_m: float) -> ClassModel:
+        """The class whose span is nearest (in ratio) to the intruder's."""
+        return min(self.classes, key=lambda c: abs(math.log(span_m / c.span_m)))
+
+    def signal(self, cls: ClassModel, span_m: float, range_m: float, fx_px: float) -> float:
+        """Contrast-weighted apparent area ``x = (span fx / R) (height fx / R) |C0| exp(-3.912 R / V)`` (px^2); the
+        class's height scales with the intruder's span."""
+        size = span_m / range_m * fx_px
+        height = size * cls.height_m / cls.span_m
+        return size * height * abs(cls.contrast) * math.exp(-KOSCHMIEDER * range_m / self.visibility_m)
+
+    def probability(self, cls: ClassModel, background: str, x: float) -> float:
+        if x <= 0.0:
+            return 0.0
+        z = (math.log(x) - math.log(cls.p50[background])) / cls.scale[background]
+        return 1.0 / (1.0 + math.exp(-z)) if z >= 0.0 else math.exp(z) / (1.0 + math.exp(z))
+
+    def range_at(self, cls: ClassModel, background: str, probability: float, fx_px: float | None = None) -> float:
+        """Range (m) at which a head-on target of the class is detected with ``probability`` (bisection)."""
+        fx = self.fx_px if fx_px is None else fx_px
+        lo, hi = 1.0, 100_000.0
+        for _ in range(100):
+            mid = math.sqrt(lo * hi)
+            if self.probability(cls, background, self.signal(cls, cls.span_m, mid, fx)) >= probability:
+                lo = mid
+            else:
+                hi = mid
+        return lo
+
+
+def _number(path: str, field: str, value, lo: float, hi: float) -> float:
+    ok = isinstance(value, int | float) and not isinstance(value, bool) and lo <= value <= hi
+    if not ok:
+        raise ValueError(f"{path}: {field} must be a number in [{lo:g}, {hi:g}], got {value!r}")
+    return float(value)
+
+
+def parse_profile(data: dict, path: str) -> SensorProfile:
+    try:
+        head = data["profile"]
+        fth = data["false_tracks_per_hour"]
+        classes_table = data["class"]
+    except KeyError as exc:
+        raise ValueError(f"{path}: missing table [{exc.args[0]}]") from None
+    classes = []
+    for cname, table in classes_table.items():
+        p50, scale = {}, {}
+        for bg in BACKGROUNDS:
+            if bg not in table:
+                raise ValueError(f"{path}: class.{cname}.{bg} missing (backgrounds: {', '.join(BACKGROUNDS)})")
+            p50[bg] = _number(path, f"class.{cname}.{bg}.p50", table[bg].get("p50"), 1e-6, 1e6)
+            scale[bg] = _number(path, f"class.{cname}.{bg}.scale", table[bg].get("scale"), 1e-3, 100.0)
+        classes.append(ClassModel(
+            cname, _number(path, f"class.{cname}.span_m", table.get("span_m"), 0.1, 100.0),
+            _number(path, f"class.{cname}.height_m", table.get("height_m"), 0.01, 100.0),
+            _number(path, f"class.{cname}.contrast", table.get("contrast"), -1.0, 10.0), p50, scale,
+        ))
+    if not classes:
+        raise ValueError(f"{path}: at least one [class.<name>] table is required")
+    g = head.get
+    return SensorProfile(
+        name=str(g("name", Path(path).stem)),
+        fx_px=_number(path, "profile.fx_px", g("fx_px"), 1.0, 1e6),
+        visibility_m=_number(path, "profile.visibility_m", g("visibility_m"), 100.0, 1e7),
+        markov_persistence=_number(path, "profile.markov_persistence", g("markov_persistence"), 0.0, 0.999),
+        acquisition_frames=int(_number(path, "profile.acquisition_frames", g("acquisition_frames"), 0, 1000)),
+        false_tracks_per_hour={
+            bg: _number(path, f"false_tracks_per_hour.{bg}", fth.get(bg), 0.0, 1e6) for bg in BACKGROUNDS
+        },
+        false_track_mean_duration_s=_number(
+            path, "profile.false_track_mean_duration_s", g("false_track_mean_duration_s"), 0.01, 3600.0
+        ),
+        false_track_speed_px_s=_number(path, "profile.false_track_speed_px_s", g("false_track_speed_px_s"), 0.0, 1e4),
+        dropout_burst_rate_hz=_number(path, "profile.dropout_burst_rate_hz", g("dropout_burst_rate_hz", 0.0), 0.0, 100),
+        dropout_burst_mean_s=_number(path, "profile.dropout_burst_mean_s", g("dropout_burst_mean_s", 0.1), 0.01, 600),
+        classes=tuple(classes),
+        path=path,
+        threshold={
+            bg: _number(path, f"threshold.{bg}", t, 0.0, 1e3) for bg, t in data.get("threshold", {}).items()
+            if bg in BACKGROUNDS
+        },
+    )
+
+
+@lru_cache(maxsize=16)
+def load_profile(name: str) -> SensorProfile:
+    """The profile ``study/sensors/<name>.toml`` (cached: Monte Carlo studies read it for every encounter)."""
+    path = PROFILE_DIR / f"{name}.toml"
+    if not path.is_file():
+        known = sorted(p.stem for p in PROFILE_DIR.glob("*.toml"))
+        raise ValueError(f"sensor profile {name!r} not found in {PROFILE_DIR}; known: {', '.join(known) or 'none'}")
+    with path.open("rb") as fh:
+        try:
+            data = tomllib.load(fh)
+        except tomllib.TOMLDecodeError as exc:
+            raise ValueError(f"{path}: {exc}") from None
+    return parse_profile(data, str(path))
