@@ -205,3 +205,17 @@ def test_image_pipeline_in_the_loop_detects_a_near_target():
     assert not any(d.is_false_alarm for d in got)
     assert all(math.hypot(d.u_px - pixel[0], d.v_px - pixel[1]) < 1.5 for d in got)
     assert sensor.window_frames > 0 and sensor.full_frames >= 1
+
+
+def test_cli_sensor_bad_input_is_one_line_error(capsys):
+    from study.cli import main
+
+    assert main(["sensor", "calibrate", "--name", "x", "--approaches", "0"]) == 2
+    assert capsys.readouterr().err.strip() == "saa sensor calibrate: --approaches must be >= 1, got 0"
+    assert main(["sensor", "show", "no-such"]) == 2
+    assert capsys.readouterr().err.startswith("saa sensor show: sensor profile 'no-such' not found")
+    assert main(["sensor", "show", "realistic"]) == 0
+    table = capsys.readouterr().out
+    prof = load_profile("realistic")
+    r50 = prof.range_at(prof.class_for_span(2.9), "blue_sky", 0.5)
+    assert f"small_uav   blue_sky   {r50:>10.0f}" in table

@@ -49,7 +49,7 @@ class ImageCameraSensor(CameraSensor):
         self.design = HMMDesign(tau=tau)
         w, h = params.width_px, params.height_px
         self._size = (w, h)
-        self._pano = scene.sky(w + 2 * MARGIN_PX, h + 2 * MARGIN_PX, self._bg, rng)
+        self._pano = scene.blur(scene.sky(w + 2 * MARGIN_PX, h + 2 * MARGIN_PX, self._bg, rng))  # the PSF, once
         self._full = Detector((h, w), self.design, spread_px=SEARCH_SPREAD_PX)
         self._window = Detector((WINDOW_PX, WINDOW_PX), self.design)
         self._k = 0
@@ -84,7 +84,7 @@ class ImageCameraSensor(CameraSensor):
             ov = int(np.clip(round(v + dv - WINDOW_PX / 2), 0, h - WINDOW_PX))
             bg = self._pano[sv + ov: sv + ov + WINDOW_PX, su + ou: su + ou + WINDOW_PX]
             image = scene.render(bg, (ou, ov), pixel if visible else None, size, contrast, self._rng,
-                                 angle_rad=-host.roll_rad)
+                                 angle_rad=-host.roll_rad, background_blurred=True)
             det = self._window.frame(image, (ou, ov))
             self.window_frames += 1
             if det is None:
@@ -99,7 +99,7 @@ class ImageCameraSensor(CameraSensor):
             return None
         bg = self._pano[sv: sv + h, su: su + w]
         image = scene.render(bg, (0, 0), pixel if visible else None, size, contrast, self._rng,
-                             angle_rad=-host.roll_rad)
+                             angle_rad=-host.roll_rad, background_blurred=True)
         det = self._full.frame(image)
         self.full_frames += 1
         if det is None:

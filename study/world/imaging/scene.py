@@ -152,10 +152,17 @@ def blur(image: np.ndarray, sigma_px: float = BLUR_SIGMA_PX) -> np.ndarray:
 
 
 def add_noise(image: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Shot plus read noise, quantized to whole DN and clipped to 8 bits (as the camera delivers it)."""
-    sigma = np.sqrt(READ_DN**2 + GAIN_DN * np.maximum(image, 0.0))
-    noisy = image + sigma * rng.standard_normal(image.shape, dtype=np.float32)
-    return np.clip(np.rint(noisy), 0.0, 255.0).astype(np.float32)
+    """Shot plus read noise, quantized to whole DN and clipped to 8 bits (as the camera delivers it).
+
+    The normals come from OpenCV's generator (several times faster than numpy's on a full frame), seeded from
+    ``rng`` every frame, so a seed still reproduces a run."""
+    sigma = cv2.sqrt(image * np.float32(GAIN_DN) + np.float32(READ_DN**2))
+    noise = np.empty_like(image, dtype=np.float32)
+    cv2.setRNGSeed(int(rng.integers(0, 2**31 - 1)))
+    cv2.randn(noise, 0.0, 1.0)
+    noisy = image + sigma * noise
+    np.rint(noisy, out=noisy)
+    return np.clip(noisy, 0.0, 255.0, out=noisy)
 
 
 def target_size_px(target: TargetClass, range_m: float, fx_px: float) -> tuple[float, float]:
@@ -166,11 +173,14 @@ def target_size_px(target: TargetClass, range_m: float, fx_px: float) -> tuple[f
 def render(
     background: np.ndarray, origin_uv: tuple[int, int], target_px: tuple[float, float] | None,
     size_px: tuple[float, float], contrast: float, rng: np.random.Generator | None,
-    angle_rad: float = 0.0, blur_sigma_px: float = BLUR_SIGMA_PX,
+    angle_rad: float = 0.0, blur_sigma_px: float = BLUR_SIGMA_PX, background_blurred: bool = False,
 ) -> np.ndarray:
     """One camera frame of the region ``background`` (noise-free sky, origin ``origin_uv`` in the full image):
-    the target at ``target_px`` (None: no target), blurred, with sensor noise if ``rng`` is given."""
-    image = blur(background.astype(np.float32, copy=True), blur_sigma_px)
+    the target at ``target_px`` (None: no target), blurred, with sensor noise if ``rng`` is given.
+    ``background_blurred``: the background already went through the PSF (a panorama blurred once)."""
+    image = background.astype(np.float32, copy=True)
+    if not background_blurred:
+        image = blur(image, blur_sigma_px)
     if target_px is not None:
         add_target(image, origin_uv, target_px[0], target_px[1], size_px, contrast, angle_rad, blur_sigma_px)
     return add_noise(image, rng) if rng is not None else image
