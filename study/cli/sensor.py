@@ -34,7 +34,7 @@ def register(sub) -> None:
     m.add_argument("--scenario", default="paper-1-head-on", help="base scenario (host, aircraft, SAA, dynamics)")
     m.add_argument("--dynamics", default=None, choices=("jsbsim", "kinematic"), help="override the dynamics")
     m.add_argument("--seed", type=int, default=7)
-    m.add_argument("--json", default=None, help="also write the per-encounter results here (JSON)")
+    m.add_argument("--json", default=None, help="append the per-encounter results here (JSON lines)")
     m.set_defaults(func=_compare)
     p.set_defaults(func=lambda args: (p.print_help(), 0)[1])
 
@@ -114,11 +114,14 @@ def _compare(args) -> int:
         print(f"saa sensor compare: {exc}", file=sys.stderr)
         return 2
     base = dataclasses.replace(base, sensor=sensor, dynamics=args.dynamics or base.dynamics)
-    pairs = compare(base, args.encounters, args.seed, progress=lambda msg: print(msg, flush=True))
-    print(summary(pairs))
-    if args.json:
-        import json
+    import json
 
-        with open(args.json, "w") as fh:
-            json.dump([dataclasses.asdict(p) for p in pairs], fh, indent=1)
+    def progress(message, pair) -> None:
+        print(message, flush=True)
+        if args.json:  # one JSON line per encounter, written as it is flown
+            with open(args.json, "a") as fh:
+                fh.write(json.dumps(dataclasses.asdict(pair)) + "\n")
+
+    pairs = compare(base, args.encounters, args.seed, progress=progress)
+    print(summary(pairs))
     return 0

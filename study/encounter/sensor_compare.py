@@ -54,7 +54,8 @@ def first_detection_range_m(result) -> float:
     return float(np.linalg.norm(log.intruder_position_ned_m[k] - log.host_position_ned_m[k]))
 
 
-def compare(base: Scenario, n: int, seed: int, progress=lambda message: None) -> list[Pair]:
+def compare(base: Scenario, n: int, seed: int, progress=lambda message, pair: None) -> list[Pair]:
+    """``progress(message, pair)`` after each encounter (statistical then image-level flight)."""
     rng = np.random.default_rng(seed)
     pairs = []
     for i in range(n):
@@ -71,7 +72,8 @@ def compare(base: Scenario, n: int, seed: int, progress=lambda message: None) ->
             nmac[pipeline] = bool(result.metrics["nmac"])
         pairs.append(Pair(run_seed, det, sep, nmac, cpu))
         progress(f"{i + 1}/{n}: detection {det['statistical']:.0f} / {det['image']:.0f} m, "
-                 f"separation {sep['statistical']:.0f} / {sep['image']:.0f} m")
+                 f"separation {sep['statistical']:.0f} / {sep['image']:.0f} m, "
+                 f"NMAC {nmac['statistical']} / {nmac['image']}", pairs[-1])
     return pairs
 
 
