@@ -113,7 +113,10 @@ def _compare(args) -> int:
     except ValueError as exc:
         print(f"saa sensor compare: {exc}", file=sys.stderr)
         return 2
-    base = dataclasses.replace(base, sensor=sensor, dynamics=args.dynamics or base.dynamics)
+    from study.world.vehicle import FlightModel
+
+    dynamics = FlightModel(args.dynamics) if args.dynamics else base.dynamics
+    base = dataclasses.replace(base, sensor=sensor, dynamics=dynamics)
     import json
 
     def progress(message, pair) -> None:
