@@ -15,11 +15,12 @@ paper drops that minus in eq. 14 (``e_dot = lambda1 e``, which with its negative
 statement) and writes ``+ L_w^-1 de/dt_hat`` in eq. 10, which would double the intruder term instead of
 cancelling it (eq. 11 has ``- de/dt_hat``); we follow eq. 11.
 
-Units of the gains. Table 1 prints lambda1 = -0.015 and lambda2 = -0.02 with no unit. Read as 1/s, lambda1
-would give a 67 s time constant: across the paper's 5.6 s avoidance the servo error would shrink by 8 %, the
-term would be invisible next to C_v, and the paper's Figure 16 (the forward direction leaving the envelope) could
-not happen. Read as per SAA update at 10 Hz, ``lambda1 = 0.15 1/s`` (6.7 s time constant, 57 % of the error
-removed over 5.6 s) and ``lambda2 = 0.2 1/s``; these are the defaults of ``SAAParams``.
+Units of the gains. Table 1 prints lambda1 = -0.015 and lambda2 = -0.02 with no unit. We read them per SAA
+update at 10 Hz: ``lambda1 = 0.15 1/s`` (6.7 s time constant) and ``lambda2 = 0.2 1/s``, the defaults of
+``SAAParams``. Read as 1/s they are not impossible: the residue rho (``saa_core.estimator``, about
+``V (sin q - sin q_n) / d_min`` ~ 0.05 rad/s head-on) drives the feature towards the nose by itself, so with
+0.015 1/s the forward direction still leaves the envelope (7.0 s against 6.1 s with 0.15 1/s, kinematic
+head-on). Both readings are options (``docs/paper-comparison.md``).
 
 Returning (eqs. 15-17). The return waypoint ``P^d`` (NED) goes to the body frame with ``R_bn`` (the paper's
 eq. 15 calls R "from B to I" but must map I into B), its bearing is taken with ``conventions.bearing_from_body``

@@ -11,9 +11,13 @@ Outputs, every frame once a track exists:
     q           filtered bearing
     q_dot       ``u + L_w(q) omega``, the full bearing rate (what the envelope's half-ellipse aligns with)
     de_dt       ``u - L_v(q) v / d_min``: the bearing motion not explained by the host's modelled motion, which
-                is the paper's estimate of de/dt (eqs. 10-12) -- it also absorbs the (1/d - 1/d_min) L_v v error
-                of eq. 13, so the residue r of eq. 12 vanishes when the estimate is exact. Given a true
-                ``range_m`` (stress-test oracle), ``d_min`` is replaced by it: for a static point de_dt -> 0.
+                is the paper's estimate of de/dt (eqs. 10-12). It absorbs the (1/d - 1/d_min) L_v v error of
+                eq. 13, but at the intruder's bearing ``q``, while eq. 10's C_v is taken at the feature ``q_n``;
+                so an exact estimate does *not* make the residue of eq. 12 vanish. In the horizontal plane it
+                leaves ``rho = (L_v(q) - L_v(q_n)) v / d_min + (L_w(q) - L_w(q_n)) omega``, independent of the
+                true range (0.04-0.09 rad/s in a head-on avoidance, as large as lambda1 e;
+                ``tests/test_residual_rho.py``). Given a true ``range_m`` (stress-test oracle), ``d_min`` is
+                replaced by it: for a static point de_dt -> 0.
 
 Robustness: ``None`` (missed detection) predicts only; a NaN, an out-of-view bearing, or a detection outside the
 Mahalanobis gate is dropped and counted, then treated as a miss. Outputs are always finite once a track exists.

@@ -7,8 +7,12 @@ Table 1 of the paper, mapped onto the sign and unit convention of ``saa_core.con
 
 The printed gains are negative and dimensionless. We write the closed loop as ``e_dot = -lambda e`` with
 ``lambda > 0`` in 1/s, and read the printed magnitudes as per-update decrements at the 10 Hz SAA rate:
-``lambda = 0.015 * 10 Hz = 0.15 1/s``. The reasoning (and why 0.015 1/s cannot be meant) is in
-``saa_core.controllers`` and ``docs/paper-notes.md``.
+``lambda = 0.015 * 10 Hz = 0.15 1/s``. Reading them as 1/s (0.015, 0.02) is also possible; both readings are
+compared in ``docs/paper-comparison.md`` (reasoning in ``saa_core.controllers`` and ``docs/paper-notes.md``).
+
+Units as read (an asymmetry the paper does not state): Table 1's eps0 and gains are read per SAA update
+(``eps0_rad`` stays per update; the gains are converted to 1/s), eps1 per second (a threshold on ``|q_dot|``,
+rad/s). So eps0 = 0.01 rad per update is 0.1 rad/s at 10 Hz and scales with the frame rate; eps1 does not.
 
 Use ``dataclasses.replace(params, field=value)`` (validated again) or ``SAAParams.from_mapping(dict)``.
 """
