@@ -23,7 +23,9 @@ Output: ``saa_core.supervisor.Command``, every field present, with
     - ``active`` True only when the rule flies its own rates (then the aircraft follows them instead of the path
       follower), and both rates exactly 0.0 when it is False;
     - ``mode``: IDLE (no track), MONITOR (watching a track), AVOID/RETURN (flying own rates), DONE (the intruder
-      was lost this frame; the next frame starts from IDLE); ``active`` is True exactly in AVOID and RETURN;
+      was lost this frame; the next frame starts from IDLE); ``active`` is True exactly in AVOID and RETURN.
+      A rule that flies a manoeuvre after the loss (``saa_core.readings``) reports RETURN with
+      ``returning_after_loss`` True instead, from the frame of the loss on (then ``q`` may be NaN: no track);
     - telemetry (``q``, ``q_dot``: the estimator's bearing and rate, or NaN without a track; envelope fields
       ``radius_rad``, ``q_n``, ``e``, ... NaN where the rule has no envelope) and the drop/gate counters.
 
@@ -37,7 +39,8 @@ from typing import Protocol, runtime_checkable
 from saa_core.baselines import ConstantBearingRule, FixedTurnRule
 from saa_core.camera import PinholeCamera
 from saa_core.params import SAAParams
-from saa_core.supervisor import Command, Supervisor
+from saa_core.readings import EnvelopeReading
+from saa_core.supervisor import Command
 from saa_core.types import Bearing, OwnState
 
 
@@ -51,7 +54,7 @@ class AvoidanceLogic(Protocol):
 
 
 _REGISTRY = {
-    "envelope": Supervisor,  # the paper's dynamic safety envelope
+    "envelope": EnvelopeReading,  # the paper's dynamic safety envelope (a Supervisor; post-end reading by params)
     "fixed_turn": FixedTurnRule,
     "constant_bearing": ConstantBearingRule,
 }

@@ -39,6 +39,9 @@ def _real(name: str, value) -> float:
     return x
 
 
+AFTER_END = ("path", "eq17", "hold", "latched_off")  # what the host does once the SAA has ended
+
+
 @dataclass(frozen=True)
 class SAAParams:
     # Dynamic safety envelope (paper eqs. 1-2, Table 1).
@@ -74,6 +77,14 @@ class SAAParams:
     initial_rate_sigma_rad_s: float = 0.5  # prior on the bearing rate at the first detection
     gate_probability: float = 0.999  # Mahalanobis gate; chi-square with 2 dof
     max_missed_frames: int = 5  # consecutive frames without an accepted detection before the intruder is lost
+    # Readings the paper leaves open after the SAA ends (intruder out of view, Remark 3); ``saa_core.readings``.
+    # "path": the host's path follower takes over (the shipped reading until #14); "eq17": the returning law
+    # (eq. 17) keeps flying towards P^d; "hold": hold the heading for ``hold_s``, then the path follower;
+    # "latched_off": the SAA never acts again after its first end.
+    after_end: str = "path"
+    hold_s: float = 10.0  # heading hold after the SAA ends ("hold" only)
+    # Distance of the return waypoint P^d (eqs. 15-17) ahead of the host's projection on its planned path.
+    return_waypoint_m: float = 300.0
 
     def __post_init__(self) -> None:
         positive = (
@@ -88,8 +99,9 @@ class SAAParams:
             "yaw_rate_limit_rad_s",
             "bearing_sigma_rad",
             "initial_rate_sigma_rad_s",
+            "return_waypoint_m",
         )
-        non_negative = ("eps0_rad", "alpha_s", "return_tolerance_rad", "bearing_accel_sigma_rad_s2")
+        non_negative = ("eps0_rad", "alpha_s", "return_tolerance_rad", "bearing_accel_sigma_rad_s2", "hold_s")
         for name in positive:
             x = _real(name, getattr(self, name))
             if x <= 0.0:
@@ -113,6 +125,8 @@ class SAAParams:
             raise _fail("compensate_envelope_growth", self.compensate_envelope_growth, "must be a bool")
         if not isinstance(self.compensate_latency, bool):
             raise _fail("compensate_latency", self.compensate_latency, "must be a bool")
+        if self.after_end not in AFTER_END:
+            raise _fail("after_end", self.after_end, f"must be one of {', '.join(AFTER_END)}")
 
     @property
     def dt_s(self) -> float:

@@ -77,6 +77,9 @@ class Command:
     consecutive_misses: int
     n_dropped: int  # NaN / out-of-view detections since the supervisor was created
     n_gated: int  # detections rejected by the Mahalanobis gate since the supervisor was created
+    # A manoeuvre after the SAA ended (saa_core.readings: heading hold, eq. 17 continued): active, mode RETURN,
+    # but not part of an avoidance (no envelope need exist); metrics leave it out of the avoidance intervals.
+    returning_after_loss: bool = False
 
 
 def _finite_vector(name: str, value, n: int) -> tuple[float, ...]:

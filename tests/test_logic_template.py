@@ -49,7 +49,9 @@ def assert_meets_template(cmd: Command, t: float) -> None:
         assert cmd.pitch_rate_rad_s == 0.0 and cmd.yaw_rate_rad_s == 0.0 and not cmd.saturated
     for vec in (cmd.q, cmd.q_dot, cmd.q_n, cmd.e, cmd.de_dt_hat, cmd.q_d):
         assert np.shape(vec) == (2,)
-    if cmd.mode is Mode.IDLE:
+    if cmd.returning_after_loss:  # a manoeuvre after the SAA ended (saa_core.readings): no track need exist
+        assert cmd.mode is Mode.RETURN and cmd.active
+    elif cmd.mode is Mode.IDLE:
         assert np.all(np.isnan(cmd.q)) and np.all(np.isnan(cmd.q_dot))
     else:
         assert np.all(np.isfinite(cmd.q)) and np.all(np.isfinite(cmd.q_dot))

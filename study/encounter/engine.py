@@ -26,7 +26,6 @@ import numpy as np
 
 from saa_core.camera import PinholeCamera
 from saa_core.conventions import bearing_from_body, rotation_body_from_ned
-from saa_core.supervisor import Supervisor
 from study.encounter.intruder import Behaviour, IntruderGuidance, air_mass_state
 from study.encounter.log import EncounterLog
 from study.encounter.metrics import Metrics, compute_metrics
@@ -61,7 +60,8 @@ def planned_path(init: AircraftInit, saa) -> PathFollower:
     """The pre-defined trajectory T(t): the straight line the aircraft starts on, flown by the path follower."""
     line = StraightPath(init.position_ned_m, init.heading_rad, init.flight_path_rad)
     return PathFollower(
-        line, pitch_rate_limit_rad_s=saa.pitch_rate_limit_rad_s, yaw_rate_limit_rad_s=saa.yaw_rate_limit_rad_s
+        line, pitch_rate_limit_rad_s=saa.pitch_rate_limit_rad_s, yaw_rate_limit_rad_s=saa.yaw_rate_limit_rad_s,
+        return_lookahead_m=saa.return_waypoint_m,
     )
 
 
@@ -111,9 +111,8 @@ def make_vehicle(init: AircraftInit, scenario: Scenario, role: str, seed: int | 
 
 
 def make_logic(scenario: Scenario, camera: PinholeCamera):
-    """The onboard avoidance logic: the paper's supervisor ("envelope") or a baseline of ``saa_core.logic``."""
-    if scenario.logic is Logic.ENVELOPE:
-        return Supervisor(scenario.saa, camera)
+    """The onboard avoidance logic by its ``saa_core.logic`` name ("envelope": the paper's supervisor, with the
+    post-end reading of ``saa.after_end``; the baselines; the variants)."""
     from saa_core.logic import make_logic as make_saa_logic
 
     return make_saa_logic(scenario.logic.value, scenario.saa, camera)
@@ -272,6 +271,7 @@ class _Recorder:
             "forward_in_envelope": np.zeros(n, bool),
             "nearest_point_rad": nan2(), "de_dt_hat_rad_s": nan2(),
             "saa_bearing_rad": nan2(), "oracle_range_m": np.full(n, np.nan), "intruder_command_rad_s": nan2(),
+            "saa_after_loss": np.zeros(n, bool),
         }
         self.mode: list[str] = []
         self.surfaces: dict[str, list[float]] = {}
@@ -295,6 +295,7 @@ class _Recorder:
         a["command_rad_s"][k] = flown
         if cmd is not None:
             a["saa_active"][k] = cmd.active
+            a["saa_after_loss"][k] = cmd.returning_after_loss
             a["saa_command_rad_s"][k] = (cmd.pitch_rate_rad_s, cmd.yaw_rate_rad_s)
             a["envelope_centre_rad"][k] = cmd.q
             a["envelope_q_dot_rad_s"][k] = cmd.q_dot

@@ -62,6 +62,7 @@ class EncounterLog:
     saa_bearing_rad: np.ndarray | None = None  # azimuth, elevation handed to the SAA (after de-rotation); NaN: none
     oracle_range_m: np.ndarray | None = None  # true range handed to the SAA (range oracle); NaN when off
     intruder_command_rad_s: np.ndarray | None = None  # the intruder's pitch and yaw rate commands; NaN: line hold
+    saa_after_loss: np.ndarray | None = None  # active in a manoeuvre after the SAA ended (saa_core.readings)
     wind_ned_m_s: np.ndarray = field(default_factory=lambda: np.zeros(3))  # steady wind the paths drift with
 
 

@@ -218,7 +218,9 @@ def compute_metrics(log: EncounterLog, rejoin_tolerance_m: float = 10.0) -> Metr
     """Every metric of one logged encounter (the outcome is the engine's: "completed" unless it says otherwise)."""
     rel = log.intruder_position_ned_m - log.host_position_ned_m
     cpa = closest_approach(log.t_s, rel)
-    intervals = avoidance_intervals(log.t_s, log.saa_active)
+    # A manoeuvre after the SAA ended (saa_core.readings: heading hold, eq. 17 continued) is not an avoidance.
+    avoiding = log.saa_active if log.saa_after_loss is None else log.saa_active & ~log.saa_after_loss
+    intervals = avoidance_intervals(log.t_s, avoiding)
     deviation = planned_path_deviation_m(log)
     avoid_stop = intervals[-1][1] if intervals else math.nan
     return Metrics(

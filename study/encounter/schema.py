@@ -19,7 +19,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from saa_core.params import SAAParams
+from saa_core.params import AFTER_END, SAAParams
 from study.checks import is_real, real_in
 from study.encounter.intruder import Behaviour, PursuitLaw
 from study.errors import SAAStudyError
@@ -38,6 +38,12 @@ class Logic(enum.StrEnum):
     ENVELOPE = "envelope"
     FIXED_TURN = "fixed_turn"
     CONSTANT_BEARING = "constant_bearing"
+    # Variants that attack the method's measured failure causes (saa_core.variants, docs/method-variants.md).
+    ENVELOPE_MEMORY = "envelope_memory"
+    ENVELOPE_WAIT = "envelope_wait"
+    ENVELOPE_HYSTERESIS = "envelope_hysteresis"
+    ENVELOPE_HORIZONTAL = "envelope_horizontal"
+    ENVELOPE_COMBINED = "envelope_combined"
 
 
 class Turbulence(enum.StrEnum):
@@ -206,7 +212,8 @@ PIPELINE = {
     "roll_compensation": Flag(False),  # de-rotate detections and own state into a level-wings frame
     "range_oracle": Flag(False),  # hand the SAA the true range instead of d_min (an upper bound of range knowledge)
 }
-SAA = {"enabled": Flag(True), **PIPELINE, **_param_fields(SAAParams)}
+SAA = {"enabled": Flag(True), **PIPELINE, **_param_fields(SAAParams),
+       "after_end": Param(SAAParams, "after_end", "choice", AFTER_END)}  # saa_core.readings
 SENSOR = {
     **_param_fields(SensorParams),
     "hfov_deg": Param(SensorParams, "hfov_deg", "real"),
