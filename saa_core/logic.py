@@ -42,6 +42,8 @@ from saa_core.params import SAAParams
 from saa_core.readings import EnvelopeReading
 from saa_core.supervisor import Command
 from saa_core.types import Bearing, OwnState
+from saa_core.variants import PRESETS as VARIANTS
+from saa_core.variants import variant_factory
 
 
 @runtime_checkable
@@ -57,12 +59,14 @@ _REGISTRY = {
     "envelope": EnvelopeReading,  # the paper's dynamic safety envelope (a Supervisor; post-end reading by params)
     "fixed_turn": FixedTurnRule,
     "constant_bearing": ConstantBearingRule,
+    # Variants that attack the measured failure causes (saa_core.variants, docs/method-variants.md).
+    **{name: variant_factory(name) for name in VARIANTS},
 }
 LOGIC_NAMES: tuple[str, ...] = tuple(_REGISTRY)
 
 
 def make_logic(name: str, params: SAAParams, camera: PinholeCamera, **options) -> AvoidanceLogic:
-    """A fresh rule by name (one per encounter); ``options`` go to the rule's constructor (baselines only)."""
+    """A fresh rule by name (one per encounter); ``options`` go to the rule's constructor (baselines, variants)."""
     try:
         cls = _REGISTRY[name]
     except KeyError:

@@ -59,11 +59,13 @@ def assert_meets_template(cmd: Command, t: float) -> None:
 
 
 def test_registry_names_and_types():
-    assert LOGIC_NAMES == ("envelope", "fixed_turn", "constant_bearing")
+    assert LOGIC_NAMES[:3] == ("envelope", "fixed_turn", "constant_bearing")
+    assert set(LOGIC_NAMES[3:]) == {"envelope_memory", "envelope_wait", "envelope_hysteresis", "envelope_horizontal",
+                                    "envelope_combined"}
     assert isinstance(make_logic("envelope", P, CAMERA), Supervisor)
     assert isinstance(make_logic("fixed_turn", P, CAMERA), FixedTurnRule)
     assert isinstance(make_logic("constant_bearing", P, CAMERA), ConstantBearingRule)
-    with pytest.raises(ValueError, match="known: envelope, fixed_turn, constant_bearing"):
+    with pytest.raises(ValueError, match="known: envelope, fixed_turn, constant_bearing, envelope_memory"):
         make_logic("potential_field", P, CAMERA)
 
 
@@ -128,9 +130,11 @@ def test_every_logic_rejects_a_bad_range_and_bad_time(name, bad):
 @pytest.mark.parametrize("name", LOGIC_NAMES)
 def test_every_logic_ends_in_done_when_the_intruder_is_lost_then_idles(name):
     logic = make_logic(name, P, CAMERA)
-    cmds = fly_track(logic, [0.0] * 30 + [None] * (P.max_missed_frames + 2))
+    # A rule with threat memory (saa_core.variants) keeps a track longer; it says how long.
+    missed = getattr(logic, "max_missed_frames", P.max_missed_frames)
+    cmds = fly_track(logic, [0.0] * 30 + [None] * (missed + 2))
     modes = [c.mode for c in cmds]
-    k_done = 30 + P.max_missed_frames  # the (max_missed_frames + 1)-th miss
+    k_done = 30 + missed  # the (max_missed_frames + 1)-th miss
     assert modes[k_done] is Mode.DONE and not cmds[k_done].active
     assert modes[k_done + 1] is Mode.IDLE
 

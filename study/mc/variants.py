@@ -1,0 +1,65 @@
+"""The variants study's table (``study/studies/variants.toml``): every arm against unequipped and fixed turn.
+
+    python -m study.mc.variants RESULTS.sqlite
+
+Per arm, on the threatening encounters: P(NMAC) (Wilson interval), the risk ratio against unequipped and the
+paired risk ratio against the fixed-turn baseline (paired bootstrap, ``study.mc.stats``), the induced-NMAC rate
+(an NMAC the unequipped host did not have on the same encounter), the median path deviation and AVOID/RETURN
+switch count; on the non-threatening encounters the false-manoeuvre rate.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import pandas as pd
+
+from study.mc.stats import paired_risk_ratio, summarize
+from study.mc.store import load_results
+
+FIXED_TURN = "baseline: fixed turn"
+
+
+def _interval(ratio: float, lo: float, hi: float) -> str:
+    return "n/a" if pd.isna(ratio) else f"{ratio:.2f} [{lo:.2f}, {hi:.2f}]"
+
+
+def table(df: pd.DataFrame) -> str:
+    summary = summarize(df)
+    ok = df[df["status"] == "ok"]
+    threat = ok[ok["threatening"].astype(bool)]
+    nmac = threat.pivot_table(index="encounter_index", columns="arm_name", values="nmac", aggfunc="first")
+    nmac = nmac.astype(bool)
+    switches = threat.groupby("arm_name")["n_switches"].median()
+    head = ("| arm | P(NMAC) | RR vs unequipped | paired RR vs fixed turn | induced NMAC | false manoeuvre |"
+            " path deviation p50 (m) | switches p50 |")
+    lines = [head, "|---|---|---|---|---|---|---|---|"]
+    unequipped = nmac["unequipped"]
+    for _, row in summary.iterrows():
+        arm = row["arm"]
+        a = nmac[arm]
+        vs_fixed = "-"
+        if arm != FIXED_TURN and FIXED_TURN in nmac:
+            rr = paired_risk_ratio(a.to_numpy(), nmac[FIXED_TURN].to_numpy())
+            vs_fixed = _interval(rr.ratio, rr.lo, rr.hi)
+        induced = int((a & ~unequipped).sum())
+        lines.append(
+            f"| {arm} | {row['nmac_k']}/{row['nmac_n']} [{row['nmac_lo']:.2f}, {row['nmac_hi']:.2f}] | "
+            f"{_interval(row['risk_ratio'], row['risk_ratio_lo'], row['risk_ratio_hi'])} | {vs_fixed} | "
+            f"{induced}/{len(a)} | {row['false_maneuver_k']}/{row['false_maneuver_n']} | "
+            f"{row['max_path_deviation_m_p50']:.0f} | {switches.get(arm, float('nan')):.0f} |"
+        )
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if len(argv) != 1:
+        print("usage: python -m study.mc.variants RESULTS.sqlite", file=sys.stderr)
+        return 2
+    print(table(load_results(argv[0])))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
