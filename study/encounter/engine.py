@@ -29,7 +29,7 @@ from saa_core.conventions import bearing_from_body, rotation_body_from_ned
 from study.encounter.intruder import Behaviour, IntruderGuidance, air_mass_state
 from study.encounter.log import EncounterLog
 from study.encounter.metrics import Metrics, compute_metrics
-from study.encounter.scenario import Logic, Scenario, check_flyable
+from study.encounter.scenario import Scenario, check_flyable
 from study.errors import AircraftDiverged
 from study.world.autopilot import TurnMode
 from study.world.guidance import PathFollower, StraightPath

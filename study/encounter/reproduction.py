@@ -38,6 +38,8 @@ from pathlib import Path
 from saa_core.params import SAAParams
 from study.encounter.engine import run_encounter
 from study.encounter.reference import REFERENCE_SPEED_M_S, crossing_reference, head_on_reference, reference_scenario
+from study.world.autopilot import TurnMode
+from study.world.vehicle import FlightModel
 
 PAPER = {"head-on": (268.0, 4.1, 9.7), "crossing": (284.0, 7.9, 13.7)}  # separation m, avoidance start, stop s
 SEPARATION_TOLERANCE = 0.15
@@ -114,7 +116,7 @@ def encounter(reading: Reading, scenario: str, dynamics: str = "kinematic", head
                             max_detection_range_m=reading.detect_m)
     if dynamics == "jsbsim":  # the 6-DOF host_uav, zero-roll (skid) turns
         sc = dataclasses.replace(
-            sc, dynamics="jsbsim", physics_rate_hz=120.0, turn_mode="skid",
+            sc, dynamics=FlightModel.JSBSIM, physics_rate_hz=120.0, turn_mode=TurnMode.SKID,
             host=dataclasses.replace(sc.host, aircraft="host_uav"),
             intruder=dataclasses.replace(sc.intruder, aircraft="host_uav"),
         )
