@@ -33,3 +33,12 @@ def test_counts_ratios_and_induced_nmac():
     assert cells[4] == "1/10"  # encounter 9: an NMAC the unequipped host did not have
     assert cells[5] == "1/2"  # one of the two non-threatening encounters manoeuvred
     assert cells[6] == "100" and cells[7] == "4"
+
+
+def test_the_per_run_csv_gives_the_same_table(tmp_path):
+    from study.mc.variants import load_runs
+
+    df = _runs()
+    path = tmp_path / "runs.csv"
+    df.to_csv(path, index=False)
+    assert table(load_runs(str(path))) == table(df)

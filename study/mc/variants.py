@@ -1,6 +1,6 @@
 """The variants study's table (``study/studies/variants.toml``): every arm against unequipped and fixed turn.
 
-    python -m study.mc.variants RESULTS.sqlite
+    python -m study.mc.variants RESULTS.sqlite      (or the per-run CSV, docs/data/variants-study.csv)
 
 Per arm, on the threatening encounters: P(NMAC) (Wilson interval), the risk ratio against unequipped and the
 paired risk ratio against the fixed-turn baseline (paired bootstrap, ``study.mc.stats``), the induced-NMAC rate
@@ -52,12 +52,22 @@ def table(df: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
+def load_runs(path: str) -> pd.DataFrame:
+    """A study's runs from its SQLite store, or from the per-run CSV kept in ``docs/data`` (same columns)."""
+    if not str(path).endswith(".csv"):
+        return load_results(path)
+    df = pd.read_csv(path)
+    for col in ("nmac", "lowc", "maneuvered", "threatening"):
+        df[col] = df[col].astype("boolean")
+    return df
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if len(argv) != 1:
         print("usage: python -m study.mc.variants RESULTS.sqlite", file=sys.stderr)
         return 2
-    print(table(load_results(argv[0])))
+    print(table(load_runs(argv[0])))
     return 0
 
 
