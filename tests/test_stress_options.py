@@ -324,7 +324,14 @@ def test_latency_compensation_keeps_late_detections_in_the_track():
     from study.encounter.engine import run_encounter as fly
     from study.encounter.scenario import load_scenario as load
 
-    sc = dc.replace(load("paper-1-head-on"), duration_s=45.0)
+    from saa_core.params import SAAParams
+
+    # The head-on under the library's default reading (path after the end, per-update gains): its turns are fast
+    # enough (0.3 rad/s) for 0.2 s of latency to matter; the shipped reference reading turns ten times slower.
+    sc = load("paper-1-head-on")
+    intruder = dc.replace(sc.intruder, position_ned_m=(1500.0, *sc.intruder.position_ned_m[1:]))
+    sensor = dc.replace(sc.sensor, max_detection_range_m=math.inf)
+    sc = dc.replace(sc, duration_s=45.0, intruder=intruder, sensor=sensor, saa=SAAParams(d_min_m=150.0))
     late = dc.replace(sc, sensor=dc.replace(sc.sensor, latency_s=0.2))
     stale = dc.replace(late, saa=dc.replace(late.saa, compensate_latency=False))
     base, on, off = fly(sc), fly(late), fly(stale)
