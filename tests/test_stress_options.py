@@ -321,10 +321,9 @@ def test_latency_compensation_keeps_late_detections_in_the_track():
     the track is lost (fresh envelopes, NMAC); compensated, the encounter flies as with no latency."""
     import dataclasses as dc
 
+    from saa_core.params import SAAParams
     from study.encounter.engine import run_encounter as fly
     from study.encounter.scenario import load_scenario as load
-
-    from saa_core.params import SAAParams
 
     # The head-on under the library's default reading (path after the end, per-update gains): its turns are fast
     # enough (0.3 rad/s) for 0.2 s of latency to matter; the shipped reference reading turns ten times slower.
