@@ -46,17 +46,21 @@ def _pairs(reflown) -> list[tuple[object, object | None]]:
 
 
 def study_info(results_sqlite_path) -> dict:
-    """Name, seed and version of the stored study, if the file has them (empty dict otherwise)."""
-    from study.mc.store import ResultStore
+    """Name, seed and version of the stored study, if the file has them (empty dict otherwise); the code
+    identities of its runs when there is more than one (``study.identity``)."""
+    from study.mc.store import read_study, stored_identities
 
     try:
-        with ResultStore(results_sqlite_path) as store:
-            stored = store.stored_study() or {}
+        stored = read_study(results_sqlite_path) or {}
+        identities = stored_identities(results_sqlite_path)
     except Exception:  # a results file without the study table still gets its report
         return {}
     keys = (("name", "name"), ("study_seed", "study seed"), ("software_version", "software"),
             ("created_utc", "created"))
-    return {label: stored[k] for k, label in keys if k in stored}
+    info = {label: stored[k] for k, label in keys if k in stored}
+    if len(identities) > 1:
+        info.update({f"code {k}": ident for k, ident in enumerate(identities, start=1)})
+    return info
 
 
 def study_figures(df: pd.DataFrame, summary: pd.DataFrame, reflown=None, info: dict | None = None,

@@ -17,11 +17,16 @@ def _run(args) -> int:
     from study.cli.run import format_summary
     from study.encounter.engine import run_encounter
     from study.encounter.scenario import load_scenario
+    from study.outputs import check_output, safe_name, write_report
 
     scenario = load_scenario(args.scenario)
+    check_output(args.out, [scenario.source], "--out folder", folder=True)
+    name = safe_name(scenario.name, default="scenario")  # a name like "../../x" stays inside --out
+    pdf, png_dir = args.out / f"{name}.pdf", args.out / name
+    check_output(pdf, [scenario.source], "report PDF")
+    check_output(png_dir, [scenario.source], "PNG folder", folder=True)
     on, off = run_encounter(scenario, saa_enabled=True), run_encounter(scenario, saa_enabled=False)
     print(format_summary(scenario, on, off))
-    pdf = args.out / f"{scenario.name}.pdf"
-    paths = write_encounter_report(on, off, pdf, png_dir=args.out / scenario.name)
-    print(f"report: {pdf} ({len(paths) - 1} PNG pages in {args.out / scenario.name})")
+    paths = write_report(lambda p, d: write_encounter_report(on, off, p, png_dir=d), pdf, png_dir)
+    print(f"report: {pdf} ({len(paths) - 1} PNG pages in {png_dir})")
     return 0

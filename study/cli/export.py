@@ -36,16 +36,31 @@ def _run(args) -> int:
     if series and not (args.csv or args.parquet):
         print("saa export: --timeseries / --timeseries-worst need --csv and/or --parquet", file=sys.stderr)
         return 2
+    if args.timeseries_worst is not None and args.timeseries_worst < 1:
+        print(f"saa export: --timeseries-worst = {args.timeseries_worst}: allowed 1 or more (the N equipped runs "
+              "with the smallest minimum separation)", file=sys.stderr)
+        return 2
+    from study.mc.store import StoreError, require_runs, stored_identities, write_frame
+    from study.outputs import check_output
+
     try:
+        require_runs(args.results)
+        for target, flag in ((args.csv, "--csv"), (args.parquet, "--parquet")):
+            if target:
+                check_output(target, [args.results], flag)
         if series:
             df = _timeseries(args)
+            write_frame(df, args.csv, args.parquet, inputs=[args.results])
             what = "frames"
         else:
             df = export(args.results, csv=args.csv, parquet=args.parquet)
             what = "runs"
-    except (FileNotFoundError, KeyError) as exc:
-        print(f"saa export: {exc}", file=sys.stderr)
+    except (FileNotFoundError, KeyError, StoreError) as exc:
+        print(f"saa export: {str(exc).strip(chr(34) + chr(39))}", file=sys.stderr)
         return 2
+    identities = stored_identities(args.results)
+    if len(identities) > 1:
+        print(f"{args.results} holds runs of {len(identities)} codes: " + "; ".join(identities), file=sys.stderr)
     for target in (args.csv, args.parquet):
         if target:
             print(f"{target}: {len(df)} {what}")
@@ -68,9 +83,4 @@ def _timeseries(args):
         warning = mismatch_warning(result)
         if warning:
             print(warning, file=sys.stderr)
-    df = pd.concat([timeseries(r) for r in results], ignore_index=True) if results else pd.DataFrame()
-    if args.csv:
-        df.to_csv(args.csv, index=False)
-    if args.parquet:
-        df.to_parquet(args.parquet, index=False)
-    return df
+    return pd.concat([timeseries(r) for r in results], ignore_index=True) if results else pd.DataFrame()

@@ -22,6 +22,8 @@ def register(sub) -> None:
     p.add_argument("--retry-failed", action="store_true", help="with --resume: fly the failed runs again")
     p.add_argument("--retries", type=int, default=2, help="Dask retries of a run whose worker died (default 2)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--allow-other-code", action="store_true",
+                   help="with --resume: continue a store whose runs came from other code (mixes their results)")
     p.add_argument("--flight", default=None, metavar="MODULE:FUNCTION",
                    help="flight function fly(record, arm, seed) -> metrics (default study.mc.flight:fly)")
     p.set_defaults(func=_run)
@@ -30,29 +32,47 @@ def register(sub) -> None:
 def _run(args) -> int:
     from study.mc.runner import DEFAULT_FLIGHT, run_study
     from study.mc.stats import format_summary, summarize
-    from study.mc.store import StoreError, load_results
+    from study.mc.store import StoreError, failed_runs, load_results
     from study.mc.studyfile import load_study
+    from study.outputs import check_output
 
     if args.workers is not None and args.workers < 1:
-        print("saa mc: --workers must be >= 1", file=sys.stderr)
+        print(f"saa mc: --workers = {args.workers}: allowed 1 or more", file=sys.stderr)
+        return 2
+    if args.encounters is not None and args.encounters < 1:
+        print(f"saa mc: --encounters = {args.encounters}: allowed 1 or more", file=sys.stderr)
+        return 2
+    if args.retries < 0:
+        print(f"saa mc: --retries = {args.retries}: allowed 0 or more", file=sys.stderr)
         return 2
     if args.retry_failed and not args.resume:
         print("saa mc: --retry-failed needs --resume", file=sys.stderr)
         return 2
+    resume_cmd = f"saa mc {args.study} --out {args.out} --resume"
     try:
         study = load_study(args.study)
+        check_output(args.out, [args.study], "--out results file")
         result = run_study(
             study, args.out, workers=args.workers, scheduler=args.scheduler, max_encounters=args.encounters,
             resume=args.resume, retry_failed=args.retry_failed, progress=not args.no_progress,
-            flight=args.flight or DEFAULT_FLIGHT, retries=args.retries,
+            flight=args.flight or DEFAULT_FLIGHT, retries=args.retries, allow_other_code=args.allow_other_code,
         )
     except (ValueError, StoreError) as exc:
         print(f"saa mc: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"saa mc: interrupted; the finished runs are stored in {args.out}; continue with: {resume_cmd}",
+              file=sys.stderr)
+        return 130
     print(f"{result.out}: {result.flown} runs flown ({result.failed} failed), {result.skipped} already stored, "
           f"{result.total} in the study, {result.elapsed_s:.1f} s")
     try:
         print(format_summary(summarize(load_results(result.out))))
     except Exception as exc:  # the summary is a courtesy; the results are stored
         print(f"(no summary: {exc})", file=sys.stderr)
+    failed = failed_runs(result.out)
+    if failed:
+        print(f"saa mc: {failed} stored runs failed (their reason is in the error column: saa export {args.out} "
+              f"--csv runs.csv); fly them again with: {resume_cmd} --retry-failed", file=sys.stderr)
+        return 1
     return 0

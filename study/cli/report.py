@@ -33,9 +33,28 @@ def _run(args) -> int:
     if args.worst < 0:
         print("saa report: --worst must be >= 0", file=sys.stderr)
         return 2
-    if not Path(args.results).exists():
-        print(f"saa report: {args.results}: no such results file", file=sys.stderr)
+    from study.mc.store import StoreError, require_runs, stored_identities
+    from study.outputs import check_output, write_report
+
+    try:
+        require_runs(args.results)
+        check_output(args.out, [args.results], "-o PDF")
+        if args.png_dir is not None:
+            check_output(args.png_dir, [args.results], "--png-dir", folder=True)
+    except (FileNotFoundError, StoreError) as exc:
+        print(f"saa report: {exc}", file=sys.stderr)
         return 2
+    if args.arm is not None:
+        from study.mc.store import stored_arms
+
+        equipped = [a["name"] for a in stored_arms(args.results) if a["saa_enabled"]]
+        if args.arm not in equipped:
+            print(f"saa report: --arm {args.arm!r} is not an equipped arm of {args.results}; choose one of "
+                  f"{', '.join(equipped)}", file=sys.stderr)
+            return 2
+    identities = stored_identities(args.results)
+    if len(identities) > 1:
+        print(f"{args.results} holds runs of {len(identities)} codes: " + "; ".join(identities))
     if args.stress:
         return _stress(args)
     pairs = refly_worst(args.results, args.worst, arm=args.arm) if args.worst else []
@@ -44,7 +63,8 @@ def _run(args) -> int:
             warning = mismatch_warning(result) if result is not None else None
             if warning:
                 print(warning, file=sys.stderr)
-    paths = write_study_report(args.results, args.out, reflown=pairs, png_dir=args.png_dir, n_boot=args.n_boot)
+    paths = write_report(lambda pdf, png: write_study_report(args.results, pdf, reflown=pairs, png_dir=png,
+                                                             n_boot=args.n_boot), args.out, args.png_dir)
     pngs = f", {len(paths) - 1} PNGs in {args.png_dir}" if args.png_dir else ""
     print(f"{args.out}: study report, {len(pairs)} worst runs re-flown{pngs}")
     return 0
@@ -53,10 +73,10 @@ def _run(args) -> int:
 def _stress(args) -> int:
     from reports.stress_report import write_stress_report
     from study.mc.refly import mismatch_warning, refly_worst
-    from study.mc.store import ResultStore
+    from study.mc.store import stored_arms
+    from study.outputs import write_report
 
-    with ResultStore(args.results) as store:
-        arms = [a["name"] for a in store.arms() if a["saa_enabled"]]
+    arms = [a["name"] for a in stored_arms(args.results) if a["saa_enabled"]]
     pairs = []
     for name in arms:
         for on, off in refly_worst(args.results, min(args.worst, 1), arm=name) if args.worst else []:
@@ -65,6 +85,7 @@ def _stress(args) -> int:
                 print(warning, file=sys.stderr)
             pairs.append((on, off))
     kwargs = {} if args.n_boot is None else {"n_boot": args.n_boot}
-    paths = write_stress_report(args.results, args.out, reflown=pairs, png_dir=args.png_dir, **kwargs)
+    paths = write_report(lambda pdf, png: write_stress_report(args.results, pdf, reflown=pairs, png_dir=png,
+                                                              **kwargs), args.out, args.png_dir)
     print(f"{args.out}: stress report ({len(paths) - 1} PNGs), worst encounter of {len(pairs)} arms re-flown")
     return 0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import sys
 from pathlib import Path
 
 
@@ -20,11 +21,15 @@ def register(sub) -> None:
 def _run(args) -> int:
     from study.encounter.engine import run_encounter
     from study.encounter.scenario import ScenarioError, load_scenario
+    from study.outputs import check_output
 
     try:
         scenario = load_scenario(args.scenario)
+        if args.report:
+            check_output(args.report, [scenario.source], "--report PDF")
+            check_output(args.report.with_suffix(""), [scenario.source], "PNG folder of --report", folder=True)
     except ScenarioError as exc:
-        print(f"saa run: {exc}")
+        print(f"saa run: {exc}", file=sys.stderr)
         return 2
     changes = {}
     if args.dynamics:
@@ -38,8 +43,10 @@ def _run(args) -> int:
     print(format_summary(scenario, on, off))
     if args.report:
         from reports.encounter_report import write_encounter_report
+        from study.outputs import write_report
 
-        paths = write_encounter_report(on, off, args.report, png_dir=args.report.with_suffix(""))
+        paths = write_report(lambda pdf, png: write_encounter_report(on, off, pdf, png_dir=png), args.report,
+                             args.report.with_suffix(""))
         print(f"report: {args.report} ({len(paths)} files)")
     return 0
 

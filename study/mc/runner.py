@@ -30,6 +30,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from study.identity import code_identity
 from study.mc.sampling import sample_encounter
 from study.mc.store import ResultStore, software_version
 from study.mc.studyfile import Study, load_study
@@ -80,6 +81,7 @@ def fly_one(
         "wall_time_s": time.perf_counter() - started,
         "worker": f"{socket.gethostname()}:{os.getpid()}",
         "software_version": software_version(),
+        "code_identity": code_identity(),
     }
 
 
@@ -155,11 +157,13 @@ def run_study(
     retries: int = 2,
     client=None,
     batch: int | None = None,
+    allow_other_code: bool = False,
 ) -> StudyRun:
     """Fly every (encounter, arm) of ``study`` not yet in ``out``; see the module docstring.
 
     ``client`` (an existing ``distributed.Client``) takes precedence over ``scheduler`` and ``workers``;
-    ``batch``: runs per Dask task (default ``batch_size``).
+    ``batch``: runs per Dask task (default ``batch_size``); ``allow_other_code``: resume a store whose runs came
+    from other code (``study.identity``).
     """
     from tqdm import tqdm
 
@@ -174,7 +178,7 @@ def run_study(
     store = ResultStore(out)
     own_client = own_cluster = None
     try:
-        todo, total, skipped = _open(store, study, n_enc, resume, retry_failed)
+        todo, total, skipped = _open(store, study, n_enc, resume, retry_failed, allow_other_code)
         bar = tqdm(total=total, initial=skipped, unit="run", disable=not progress, dynamic_ncols=True,
                    desc=study.name, smoothing=0.1)
         ok = failed = 0
@@ -193,10 +197,10 @@ def run_study(
             own_cluster.close()
 
 
-def _open(store: ResultStore, study: Study, n_enc: int, resume: bool,
-          retry_failed: bool) -> tuple[Iterator[tuple[int, dict]], int, int]:
+def _open(store: ResultStore, study: Study, n_enc: int, resume: bool, retry_failed: bool,
+          allow_other_code: bool = False) -> tuple[Iterator[tuple[int, dict]], int, int]:
     """Record (or check) the study in its store; the runs still to fly, the total and those already stored."""
-    store.initialise(study, resume=resume)
+    store.initialise(study, resume=resume, allow_other_code=allow_other_code)
     if retry_failed:
         store.delete_failed()
     done = store.done_keys()
@@ -268,4 +272,5 @@ def _failed_run(study: Study, index: int, arm: dict[str, Any], exc: BaseExceptio
         "wall_time_s": None,
         "worker": None,
         "software_version": software_version(),
+        "code_identity": code_identity(),
     }

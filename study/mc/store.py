@@ -12,25 +12,42 @@ Crash safety. WAL journal with ``synchronous = NORMAL``: a commit is appended to
 (SQLite's WAL recovery replays or drops the log tail atomically). What NORMAL gives up against FULL is durability
 of the last commits across an *operating-system* crash or power cut: those may roll back (never corrupt). Here a
 lost run is simply flown again by ``--resume`` from its seed, so the fsync per run that FULL costs buys nothing.
+
+One self-contained file. The writer checkpoints the WAL into the main file and truncates it every
+``CHECKPOINT_EVERY_S`` seconds and on close, so a store with no writer running is the ``.sqlite`` file alone
+(after a SIGKILL, all but the runs since the last checkpoint are in it; the ``-wal`` beside it holds the rest).
+
+One writer. ``ResultStore`` takes an exclusive ``flock`` on the file before it creates or opens it; a second writer
+(a second ``--resume``, or two processes creating the same store) gets ``StoreError`` at once. Readers take no lock
+and may read while a study runs. A store in a folder that cannot be written (read-only media) is read without
+creating any file beside it (SQLite's ``immutable`` mode).
+
+Code identity. Every run records ``study.identity.code_identity()``; ``initialise`` refuses to resume a store
+whose runs came from other code unless ``allow_other_code``.
 """
 
 from __future__ import annotations
 
+import fcntl
 import json
 import math
+import os
 import sqlite3
 import time
+import urllib.parse
 from collections.abc import Iterable
 from datetime import UTC, datetime
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
 from study.encounter.metrics import METRIC_COLUMNS  # main metrics kept as columns (name -> SQL type)
+from study.identity import code_identity, package_version
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # 2: runs.code_identity
+CHECKPOINT_EVERY_S = 60.0
+SQLITE_HEADER = b"SQLite format 3\x00"
 
 _SCHEMA = f"""
 CREATE TABLE IF NOT EXISTS study (
@@ -62,6 +79,7 @@ CREATE TABLE IF NOT EXISTS runs (
     {", ".join(f"{name} {kind}" for name, kind in METRIC_COLUMNS.items())},
     metrics_json TEXT,
     software_version TEXT NOT NULL,
+    code_identity TEXT,
     wall_time_s REAL,
     worker TEXT,
     finished_utc TEXT NOT NULL,
@@ -71,27 +89,60 @@ CREATE TABLE IF NOT EXISTS runs (
 
 
 class StoreError(RuntimeError):
-    """The results file cannot be used for this study (another study, another schema)."""
+    """The results file cannot be used: another study, other code, another writer, not a results file."""
 
 
 def software_version() -> str:
-    try:
-        return metadata.version("saa-envelope")
-    except metadata.PackageNotFoundError:
-        return "unknown"
+    return package_version()
 
 
 def _now() -> str:
     return datetime.now(UTC).isoformat(timespec="seconds")
 
 
+def _check_is_store(path: Path) -> None:
+    """Refuse a file that is not an SQLite database (empty files are fine: SQLite makes them a new database)."""
+    with open(path, "rb") as fh:
+        head = fh.read(len(SQLITE_HEADER))
+    if head and head != SQLITE_HEADER:
+        raise StoreError(f"{path}: not a results file (not SQLite); give the .sqlite written by saa mc, or a new "
+                         "file name")
+
+
+def _lock(path: Path) -> int:
+    """Open (creating) ``path`` and take an exclusive, non-blocking flock; the fd holds the lock until closed."""
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    except IsADirectoryError:
+        raise StoreError(f"{path}: is a folder; --out must be a results file such as {path}/results.sqlite") from None
+    except FileNotFoundError:
+        raise StoreError(f"{path}: folder {path.parent} does not exist; create it or choose another --out") from None
+    except PermissionError:
+        raise StoreError(f"{path}: cannot write here (read-only file or folder); choose another --out") from None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        raise StoreError(f"{path}: another saa mc is writing this results file; wait for it to finish, or choose "
+                         "another --out") from None
+    return fd
+
+
 def connect(path: str | Path) -> sqlite3.Connection:
-    """Open (creating) a results file in WAL mode with the schema in place."""
+    """Open (creating) a results file in WAL mode with the schema in place (no lock: ``ResultStore`` takes it)."""
     conn = sqlite3.connect(str(path), timeout=60.0, isolation_level=None)  # autocommit; explicit BEGIN
-    conn.execute("PRAGMA journal_mode = WAL")
-    conn.execute("PRAGMA synchronous = NORMAL")
-    conn.execute("PRAGMA foreign_keys = ON")
-    conn.executescript(_SCHEMA)
+    try:
+        conn.execute("PRAGMA journal_mode = WAL")
+        conn.execute("PRAGMA synchronous = NORMAL")
+        conn.execute("PRAGMA foreign_keys = ON")
+        conn.executescript(_SCHEMA)
+        columns = {r[1] for r in conn.execute("PRAGMA table_info(runs)")}
+        if "code_identity" not in columns:  # a schema-1 store: its runs have no recorded identity
+            conn.execute("ALTER TABLE runs ADD COLUMN code_identity TEXT")
+    except sqlite3.DatabaseError as exc:
+        conn.close()
+        raise StoreError(f"{path}: not a usable results file ({exc}); give the .sqlite written by saa mc, or a new "
+                         "file name") from None
     return conn
 
 
@@ -114,10 +165,27 @@ class ResultStore:
 
     def __init__(self, path: str | Path):
         self.path = Path(path)
-        self.conn = connect(self.path)
+        if self.path.exists() and self.path.is_file():
+            _check_is_store(self.path)
+        self._lock_fd = _lock(self.path)
+        try:
+            self.conn = connect(self.path)
+        except BaseException:
+            os.close(self._lock_fd)
+            raise
+        self._last_checkpoint = time.monotonic()
+
+    def checkpoint(self) -> None:
+        """Copy the WAL into the main file and truncate it: the ``.sqlite`` alone then holds every run."""
+        self.conn.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+        self._last_checkpoint = time.monotonic()
 
     def close(self) -> None:
-        self.conn.close()
+        try:
+            self.checkpoint()
+        finally:
+            self.conn.close()
+            os.close(self._lock_fd)
 
     def __enter__(self) -> ResultStore:
         return self
@@ -135,11 +203,18 @@ class ResultStore:
         keys = ("name", "source_path", "study_toml", "study_json", "study_seed", "software_version", "created_utc")
         return dict(zip(keys, row, strict=True))
 
-    def initialise(self, study, resume: bool) -> None:
+    def identities(self) -> list[str]:
+        """The distinct code identities of the stored runs (schema-1 runs: their software version)."""
+        rows = self.conn.execute("SELECT DISTINCT COALESCE(code_identity, 'saa-envelope ' || software_version || "
+                                 "' (no source hash)') FROM runs ORDER BY 1")
+        return [r[0] for r in rows]
+
+    def initialise(self, study, resume: bool, allow_other_code: bool = False) -> None:
         """Record the study and its arms, or check them against what is stored.
 
         A fresh file takes the study. A file holding this same study needs ``resume``; one holding a different
-        study (content, not comments) is refused either way.
+        study (content, not comments) is refused either way, and so is one whose runs came from other code
+        (``study.identity``) unless ``allow_other_code``.
         """
         stored = self.stored_study()
         if stored is not None:
@@ -157,6 +232,11 @@ class ResultStore:
             wanted = {a["arm_id"]: (a["name"], a["saa_enabled"], _json(a["overrides"])) for a in study.arms}
             if stored_arms != wanted:
                 raise StoreError(f"{self.path}: the stored arms differ from those of {study.source}")
+            other = [i for i in self.identities() if i != code_identity()]
+            if other and not allow_other_code:
+                raise StoreError(f"{self.path}: its runs were made by other code ({'; '.join(other)}), this is "
+                                 f"{code_identity()}; resuming would mix them: use a new --out, or pass "
+                                 "--allow-other-code")
             return
         self.conn.execute("BEGIN IMMEDIATE")
         try:
@@ -201,6 +281,7 @@ class ResultStore:
             "error": run.get("error") or None,
             "metrics_json": _json(metrics) if metrics else None,
             "software_version": run.get("software_version") or software_version(),
+            "code_identity": run.get("code_identity") or code_identity(),
             "wall_time_s": run.get("wall_time_s"),
             "worker": run.get("worker"),
             "finished_utc": _now(),
@@ -216,6 +297,8 @@ class ResultStore:
         except BaseException:
             self.conn.execute("ROLLBACK")
             raise
+        if time.monotonic() - self._last_checkpoint > CHECKPOINT_EVERY_S:
+            self.checkpoint()
 
     def count_runs(self) -> int:
         return int(self.conn.execute("SELECT COUNT(*) FROM runs").fetchone()[0])
@@ -238,11 +321,92 @@ def _column_value(value: Any, kind: str) -> Any:
 
 # -- reading ----------------------------------------------------------------------------------------------------
 def _read_only(path: str | Path) -> sqlite3.Connection:
-    """A connection for reading. Not ``mode=ro``: after a crash the first reader must be able to recover the WAL."""
+    """A connection for reading a results file, checked to be one.
+
+    In a writable folder a plain connection (after a crash the first reader must be able to recover the WAL). In
+    a read-only folder (a finished store on read-only media) SQLite could create neither its ``-shm`` nor recover
+    a WAL, so the file is opened ``immutable``: nothing is written, and a store closed cleanly is complete.
+    Raises ``FileNotFoundError`` (no such file) or ``StoreError`` (not a results file, or no runs table).
+    """
     path = Path(path)
     if not path.exists():
-        raise FileNotFoundError(f"{path}: no such results file")
-    return sqlite3.connect(str(path), timeout=60.0)
+        raise FileNotFoundError(f"{path}: no such results file; give the .sqlite written by saa mc")
+    if path.is_dir():
+        raise StoreError(f"{path}: is a folder, not a results file; give the .sqlite written by saa mc")
+    _check_is_store(path)
+    if os.access(path.parent, os.W_OK) and os.access(path, os.W_OK):
+        conn = sqlite3.connect(str(path), timeout=60.0)
+    else:
+        uri = f"file:{urllib.parse.quote(str(path.resolve()))}?immutable=1"
+        conn = sqlite3.connect(uri, uri=True, timeout=60.0)
+    try:
+        tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+    except sqlite3.DatabaseError as exc:
+        conn.close()
+        raise StoreError(f"{path}: corrupted or not a results file ({exc}); re-run saa mc into a new --out") from None
+    if not {"study", "arms", "runs"} <= tables:
+        conn.close()
+        raise StoreError(f"{path}: not a results file written by saa mc (no runs table); give the .sqlite "
+                         "written by saa mc")
+    return conn
+
+
+def require_runs(path: str | Path) -> int:
+    """The number of stored runs; ``StoreError`` naming what to do if there are none."""
+    conn = _read_only(path)
+    try:
+        n = int(conn.execute("SELECT COUNT(*) FROM runs").fetchone()[0])
+        study = conn.execute("SELECT source_path FROM study").fetchone()
+    except sqlite3.DatabaseError as exc:
+        raise StoreError(f"{path}: corrupted results file ({exc}); re-run saa mc into a new --out") from None
+    finally:
+        conn.close()
+    if n == 0:
+        again = f"saa mc {study[0]} --out {path} --resume" if study else "saa mc STUDY.toml --out NEW.sqlite"
+        raise StoreError(f"{path}: no runs stored yet; fly them first: {again}")
+    return n
+
+
+def read_study(path: str | Path) -> dict[str, Any] | None:
+    """The study row of a results file (read-only), as ``ResultStore.stored_study``."""
+    conn = _read_only(path)
+    try:
+        row = conn.execute("SELECT name, source_path, study_toml, study_json, study_seed, software_version, "
+                           "created_utc FROM study WHERE id = 1").fetchone()
+    finally:
+        conn.close()
+    keys = ("name", "source_path", "study_toml", "study_json", "study_seed", "software_version", "created_utc")
+    return None if row is None else dict(zip(keys, row, strict=True))
+
+
+def failed_runs(path: str | Path) -> int:
+    """How many stored runs failed (read-only)."""
+    conn = _read_only(path)
+    try:
+        return int(conn.execute("SELECT COUNT(*) FROM runs WHERE status = 'failed'").fetchone()[0])
+    finally:
+        conn.close()
+
+
+def stored_arms(path: str | Path) -> list[dict[str, Any]]:
+    """The arms of a results file (read-only), as ``ResultStore.arms``."""
+    conn = _read_only(path)
+    try:
+        rows = conn.execute("SELECT arm_id, name, saa_enabled, overrides_json FROM arms ORDER BY arm_id").fetchall()
+    finally:
+        conn.close()
+    return [{"arm_id": r[0], "name": r[1], "saa_enabled": bool(r[2]), "overrides": json.loads(r[3])} for r in rows]
+
+
+def stored_identities(path: str | Path) -> list[str]:
+    """The distinct code identities of the runs of a results file (read-only)."""
+    conn = _read_only(path)
+    try:
+        rows = conn.execute("SELECT DISTINCT COALESCE(code_identity, 'saa-envelope ' || software_version || "
+                            "' (no source hash)') FROM runs ORDER BY 1").fetchall()
+    finally:
+        conn.close()
+    return [r[0] for r in rows]
 
 
 def load_results(path: str | Path) -> pd.DataFrame:
@@ -256,6 +420,8 @@ def load_results(path: str | Path) -> pd.DataFrame:
         df = pd.read_sql_query(
             "SELECT r.*, a.name AS arm_name, a.saa_enabled, a.overrides_json FROM runs r "
             "JOIN arms a USING (arm_id) ORDER BY r.encounter_index, r.arm_id", conn)
+    except (sqlite3.DatabaseError, pd.errors.DatabaseError) as exc:
+        raise StoreError(f"{path}: corrupted results file ({exc}); re-run saa mc into a new --out") from None
     finally:
         conn.close()
     for col in ("nmac", "lowc", "maneuvered", "threatening", "saa_enabled"):
@@ -327,13 +493,30 @@ def run_id_of(path: str | Path, encounter_index: int, arm_id: int) -> int | None
 
 
 def export(path: str | Path, csv: str | Path | None = None, parquet: str | Path | None = None) -> pd.DataFrame:
-    """Write ``load_results(path)`` to CSV and/or Parquet; returns the frame."""
+    """Write ``load_results(path)`` to CSV and/or Parquet (each whole or not at all, never over ``path``)."""
     df = load_results(path)
-    if csv is not None:
-        df.to_csv(csv, index=False)
-    if parquet is not None:
-        df.to_parquet(parquet, index=False)
+    write_frame(df, csv, parquet, inputs=(path,))
     return df
+
+
+def write_frame(df: pd.DataFrame, csv: str | Path | None = None, parquet: str | Path | None = None,
+                inputs: Iterable[str | Path] = ()) -> None:
+    """Write ``df`` to CSV and/or Parquet, each through a temporary file renamed into place; refuses (before
+    writing anything) an output that is one of ``inputs`` or the other output."""
+    from study.outputs import atomic_path, check_output
+
+    inputs = list(inputs)
+    if csv is not None and parquet is not None:
+        check_output(parquet, [csv], "--parquet")
+    targets = [(t, kind) for t, kind in ((csv, "--csv"), (parquet, "--parquet")) if t is not None]
+    for target, kind in targets:
+        check_output(target, inputs, kind)
+    for target, kind in targets:
+        with atomic_path(target) as tmp:
+            if kind == "--csv":
+                df.to_csv(tmp, index=False)
+            else:
+                df.to_parquet(tmp, index=False)
 
 
 def wait_for_rows(path: str | Path, n: int, timeout_s: float) -> int:

@@ -1,0 +1,46 @@
+"""The identity of the code that produced a result: package version, a hash of the source tree, JSBSim and numpy.
+
+Stored with every run (``study.mc.store``) so that a store never silently mixes results of two codes: the source
+hash covers every file that can change a flown number (``saa_core/``, ``study/`` and the ``aircraft/`` models), so
+an uncommitted edit counts as other code, which a git commit id would miss.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+from importlib import metadata
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+_HASHED = (("saa_core", "*.py"), ("study", "*.py"), ("study", "*.toml"), ("aircraft", "*.xml"),
+           ("aircraft", "*.toml"))
+
+
+def package_version() -> str:
+    try:
+        return metadata.version("saa-envelope")
+    except metadata.PackageNotFoundError:
+        return "unknown"
+
+
+@functools.cache
+def source_hash() -> str:
+    """SHA-256 (first 12 hex digits) over the relative path and bytes of every hashed source file, sorted."""
+    digest = hashlib.sha256()
+    files = sorted({p for folder, pattern in _HASHED for p in (ROOT / folder).rglob(pattern)
+                    if "__pycache__" not in p.parts})
+    for path in files:
+        digest.update(path.relative_to(ROOT).as_posix().encode() + b"\0")
+        digest.update(path.read_bytes() + b"\0")
+    return digest.hexdigest()[:12]
+
+
+@functools.cache
+def code_identity() -> str:
+    """One line, e.g. ``saa-envelope 0.1.0 src 1a2b3c4d5e6f jsbsim 1.2.1 numpy 2.1.3``."""
+    import jsbsim
+    import numpy
+
+    return (f"saa-envelope {package_version()} src {source_hash()} jsbsim {jsbsim.__version__} "
+            f"numpy {numpy.__version__}")
