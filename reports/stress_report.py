@@ -174,15 +174,14 @@ def stress_figures(df: pd.DataFrame, table: pd.DataFrame, thresholds: dict[str, 
     return figures
 
 
-def write_stress_report(results_sqlite_path, pdf_path, reflown: Sequence = (), png_dir=None,
-                        n_boot: int = 10_000) -> list[Path]:
+def write_stress_report(results_sqlite_path, pdf_path, reflown: Sequence = (), png_dir=None) -> list[Path]:
     """Write the stress report; ``reflown`` is the worst encounter of each arm as (result, unequipped) pairs."""
     from reports.study_report import study_info
     from study.mc.store import load_results
     from study.mc.stress import stored_axes, thresholds, verdict_table, verdicts
 
     df = load_results(results_sqlite_path)
-    items = verdicts(df, stored_axes(results_sqlite_path), n_boot=n_boot)
+    items = verdicts(df, stored_axes(results_sqlite_path))
     table = verdict_table(items)
     info = study_info(results_sqlite_path)
     figures = stress_figures(df, table, thresholds(items), info, reflown)

@@ -1,7 +1,7 @@
 """Figures of a Monte Carlo study, drawn from ``store.load_results`` rows and the ``stats.summarize`` table.
 
 Every rate and interval shown is a column of ``study.mc.stats.summarize`` (Wilson intervals for rates, the paired
-bootstrap for the risk ratio); nothing statistical is recomputed here.
+score interval for the risk ratio); nothing statistical is recomputed here.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ OUTCOME_STYLE = {  # class -> (marker, colour)
     "failed": ("s", "k"),
 }
 def confidence_note(confidence: float) -> str:
-    return f"error bars: {confidence:.0%} intervals (Wilson for rates, paired bootstrap for the risk ratio)"
+    return f"error bars: {confidence:.0%} intervals (Wilson for rates, paired score for the risk ratio)"
 
 
 def arm_colours(arm_ids) -> dict[int, tuple]:
@@ -99,7 +99,7 @@ def study_summary_figure(summary: pd.DataFrame, study_info: dict | None = None, 
         lines.append(", ".join(f"{k}: {v}" for k, v in info.items() if k != "name"))
     lines.append("P(NMAC), LoWC: over threatening encounters flown ok; manoeuvre rate: over non-threatening "
                  f"encounters (any SAA manoeuvre = a false manoeuvre). Intervals {confidence:.0%}: Wilson for rates, "
-                 "paired bootstrap over encounters for the risk ratio.")
+                 "paired score interval (Tang et al. 2003) for the risk ratio.")
     if len(rows) > max_rows:
         lines.append(f"({len(rows) - max_rows} more arms not shown in this table; see the plots)")
     lines += notes

@@ -87,21 +87,17 @@ def write_study_report(
     reflown: Sequence | None = None,
     png_dir=None,
     confidence: float = 0.95,
-    n_boot: int | None = None,
 ) -> list[Path]:
     """Write the study report for a results file; returns the written paths (the PDF first, then any PNGs).
 
     ``reflown``: worst encounters re-flown by the caller, as ``(result, unequipped_result_or_None)`` pairs (or
-    bare results), worst first. ``confidence`` and ``n_boot`` are passed to ``study.mc.stats.summarize``.
+    bare results), worst first. ``confidence`` is passed to ``study.mc.stats.summarize``.
     """
     from study.mc.stats import summarize
     from study.mc.store import load_results
 
     df = load_results(results_sqlite_path)
-    kwargs = {"confidence": confidence}
-    if n_boot is not None:
-        kwargs["n_boot"] = n_boot
-    summary = summarize(df, **kwargs)
+    summary = summarize(df, confidence=confidence)
     info = study_info(results_sqlite_path)
     figures = study_figures(df, summary, reflown, info, confidence)
     title = f"SAA Monte Carlo study report: {info.get('name', Path(results_sqlite_path).stem)}"

@@ -119,7 +119,7 @@ def test_report_cli_writes_one_page_per_figure(stores, tmp_path):
     pdf, png = tmp_path / "study.pdf", tmp_path / "png"
     worst = 2
     proc = subprocess.run([sys.executable, "-m", "study.cli", "report", str(path), "-o", str(pdf), "--worst",
-                           str(worst), "--png-dir", str(png), "--n-boot", "500"],
+                           str(worst), "--png-dir", str(png)],
                           cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     # summary, separation CDF, arm rates, one sensitivity page (turn_mode), one failure map, the worst runs

@@ -39,7 +39,7 @@ def test_wilson_known_values():
         wilson_interval(11, 10)
 
 
-def test_paired_bootstrap_on_a_known_ratio():
+def test_paired_interval_on_a_known_ratio():
     """Arm NMACs are a quarter of the unequipped ones (a subset): RR = 0.25. Conditional on the unequipped NMAC
     encounters the ratio is a binomial proportion, so its standard error is sqrt(p (1 - p) / k_ref)."""
     n, k_ref, k_arm = 4000, 1000, 250
@@ -47,7 +47,7 @@ def test_paired_bootstrap_on_a_known_ratio():
     ref[:k_ref] = True
     arm = np.zeros(n, bool)
     arm[:k_arm] = True
-    rr = paired_risk_ratio(arm, ref, n_boot=20_000, seed=3)
+    rr = paired_risk_ratio(arm, ref)
     assert rr.ratio == 0.25 and (rr.k_arm, rr.k_ref, rr.n) == (250, 1000, 4000)
     se = math.sqrt(0.25 * 0.75 / k_ref)
     assert rr.lo == pytest.approx(0.25 - 1.96 * se, abs=0.15 * 1.96 * se)
@@ -61,10 +61,70 @@ def test_risk_ratio_zero_counts():
     ref = np.array([True] * 20 + [False] * 80)
     none = np.zeros(100, bool)
     rr = paired_risk_ratio(none, ref)
-    assert rr.ratio == 0.0 and rr.lo == 0.0
-    assert rr.hi == pytest.approx(wilson_interval(0, 100)[1] / 0.2)
+    assert rr.ratio == 0.0 and rr.lo == 0.0 and 0.0 < rr.hi < 0.25
     undefined = paired_risk_ratio(ref, none)
-    assert math.isnan(undefined.ratio) and "undefined" in undefined.note
+    assert math.isnan(undefined.ratio) and "undefined" in undefined.note and undefined.hi == math.inf
+    # no unequipped NMAC: T(theta) = sqrt(k_arm / theta), so the lower limit is k_arm / z^2 exactly
+    assert undefined.lo == pytest.approx(20 / 1.959964**2, rel=1e-6)
+
+
+def test_coincident_nmacs_give_a_proper_interval_not_1_1():
+    """Arm and unequipped NMACs in the same 5 encounters: the score statistic reduces to sqrt(k (1 - theta) /
+    theta) below 1 and -sqrt(k (theta - 1)) above, so the interval is [k / (k + z^2), 1 + z^2 / k]."""
+    events = np.array([True] * 5 + [False] * 95)
+    rr = paired_risk_ratio(events, events)
+    z2 = 1.959964**2
+    assert rr.ratio == 1.0
+    assert (rr.lo, rr.hi) == pytest.approx((5 / (5 + z2), 1 + z2 / 5), rel=1e-6)
+
+
+def test_constrained_mle_matches_a_numerical_maximisation():
+    """The closed-form p21 under p_arm = theta p_ref equals a brute-force constrained maximum likelihood."""
+    from scipy.optimize import minimize_scalar
+
+    from study.mc.stats import _constrained_p21
+
+    for (n11, n12, n21, n22), theta in (((1, 1, 7, 12), 0.4), ((30, 5, 12, 953), 0.8), ((3, 9, 2, 86), 2.5),
+                                        ((0, 0, 6, 94), 0.2)):
+        n = n11 + n12 + n21 + n22
+
+        def nll(p21, n11=n11, n12=n12, n21=n21, n=n, theta=theta):
+            # p11 and p12 follow from the constraint, with p22 at its unconstrained MLE n22 / n
+            s = (n11 + n12 + n21) / n
+            p11 = (s - (1 + theta) * p21) / theta
+            p12 = s - p11 - p21
+            cells = np.array([p11, p12, p21])
+            if (cells < 0).any():
+                return 1e300
+            with np.errstate(divide="ignore"):
+                return -float(sum(k * np.log(p) for k, p in zip((n11, n12, n21), cells, strict=True) if k))
+
+        s = (n11 + n12 + n21) / n
+        lo, hi = max(0.0, s * (1 - theta)), s / (1 + theta)
+        best = minimize_scalar(nll, bounds=(lo, hi), method="bounded", options={"xatol": 1e-12})
+        assert _constrained_p21(n11, n12, n21, n, theta) == pytest.approx(best.x, abs=1e-6)
+
+
+@pytest.mark.parametrize("cells, n, most", [((0.10, 0.05, 0.20, 0.65), 200, 0.97),
+                                            ((0.05, 0.002, 0.01, 0.938), 100, 1.0),
+                                            ((0.02, 0.01, 0.03, 0.94), 400, 0.97)])
+def test_paired_interval_coverage_by_simulation(cells, n, most):
+    """Coverage of the 95 % interval over 2000 simulated studies, for ratios 0.5, 0.87 (rare discordant pairs:
+    about half the samples have none, where the paired bootstrap said [1, 1] and missed; the score interval is
+    conservative there) and 0.6. Binomial SE of the coverage 0.5 %."""
+    from study.mc.stats import paired_ratio_interval
+
+    rng = np.random.default_rng(7)
+    p11, p12, p21, _ = cells
+    theta = (p11 + p12) / (p11 + p21)
+    covered = total = 0
+    for n11, n12, n21, _n22 in rng.multinomial(n, cells, size=2000):
+        if n11 + n21 == 0:  # ratio undefined in that sample; the interval [k/z^2, inf] is not a two-sided one
+            continue
+        lo, hi = paired_ratio_interval(int(n11), int(n12), int(n21), n)
+        covered += lo <= theta <= hi
+        total += 1
+    assert 0.93 <= covered / total <= most
 
 
 def test_summarize_counts_rates_per_arm():

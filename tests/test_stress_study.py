@@ -41,7 +41,7 @@ def test_verdicts_on_known_counts():
         (4, "noise: 9 px", [True] * N),  # 100 %: no benefit
     ])
     axes = {f"noise: {n} px": Axis("noise", float(n)) for n in (1, 5, 9)}
-    table = verdict_table(verdicts(df, axes, n_boot=4000)).set_index("arm")
+    table = verdict_table(verdicts(df, axes)).set_index("arm")
     assert table.loc[REFERENCE, "verdict"] == "holds"
     assert table.loc["noise: 1 px", "verdict"] == "holds"
     assert table.loc["noise: 5 px", "verdict"] == "degrades"
@@ -49,7 +49,7 @@ def test_verdicts_on_known_counts():
     assert table.loc["noise: 5 px", "rr_unequipped"] == pytest.approx(0.5)
     assert table.loc["noise: 5 px", "rr_reference"] == pytest.approx(5.0)  # 40 / 8, paired
     assert table.loc["noise: 5 px", "value"] == "5 px" and table.loc["noise: 5 px", "value_number"] == 5.0
-    assert thresholds(verdicts(df, axes, n_boot=1000)) == {}  # "noise" has no reference value: no axis
+    assert thresholds(verdicts(df, axes)) == {}  # "noise" has no reference value: no axis
 
 
 def test_changed_world_is_compared_with_its_own_unequipped_twin():
@@ -62,7 +62,7 @@ def test_changed_world_is_compared_with_its_own_unequipped_twin():
         (5, f"intruder: gone{TWIN}", [False] * N, False),
     ])
     axes = {"intruder: turning": Axis("intruder", "turning"), "intruder: gone": Axis("intruder", "gone")}
-    table = verdict_table(verdicts(df, axes, n_boot=2000)).set_index("arm")
+    table = verdict_table(verdicts(df, axes)).set_index("arm")
     assert table.loc["intruder: turning", "rr_unequipped"] == pytest.approx(0.5)  # 5 / 10, not 5 / 80
     assert table.loc["intruder: gone", "verdict"] == "n/a"
     assert f"intruder: turning{TWIN}" not in table.index  # twins are baselines, not verdicts
@@ -76,7 +76,7 @@ def test_thresholds_start_from_the_paper_value():
         (3, "latency: 0.5 s", [True] * N),
     ])
     axes = {"latency: 0.2 s": Axis("latency", 0.2), "latency: 0.5 s": Axis("latency", 0.5)}
-    assert thresholds(verdicts(df, axes, n_boot=1000)) == {"latency": "holds at 0.2 s -> breaks at 0.5 s"}
+    assert thresholds(verdicts(df, axes)) == {"latency": "holds at 0.2 s -> breaks at 0.5 s"}
 
 
 def test_the_axis_is_read_from_the_arm_not_from_its_name():
@@ -85,7 +85,7 @@ def test_the_axis_is_read_from_the_arm_not_from_its_name():
         (1, REFERENCE, [i < 8 for i in range(N)]),
         (2, "slow camera", [i < 40 for i in range(N)]),
     ])
-    (paper, slow) = verdicts(df, {"slow camera": Axis("frame rate", 5.0)}, n_boot=500)
+    (paper, slow) = verdicts(df, {"slow camera": Axis("frame rate", 5.0)})
     assert (slow.dimension, slow.value, slow.value_number) == ("frame rate", "slow camera", 5.0)
     assert (paper.dimension, paper.value) == (REFERENCE, REFERENCE) and math.isnan(paper.value_number)
 
@@ -119,8 +119,7 @@ def _fly_and_report(tmp_path, study_path: Path) -> None:
            "--workers", "2", "--no-progress"]
     subprocess.run(run, check=True, capture_output=True, text=True, timeout=600)
     pdf = tmp_path / "stress.pdf"
-    report = [sys.executable, "-m", "study.cli", "report", str(out), "-o", str(pdf), "--stress", "--worst", "0",
-              "--n-boot", "500"]
+    report = [sys.executable, "-m", "study.cli", "report", str(out), "-o", str(pdf), "--stress", "--worst", "0"]
     subprocess.run(report, check=True, capture_output=True, text=True, timeout=600)
     pages = pdf.read_bytes().count(b"/Type /Page") - pdf.read_bytes().count(b"/Type /Pages")
     dimensions = {axis.dimension for axis in stored_axes(out).values()}

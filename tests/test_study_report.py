@@ -94,7 +94,7 @@ def results_path(tmp_path_factory):
 @pytest.fixture(scope="module")
 def frames(results_path):
     df = load_results(results_path)
-    return df, summarize(df, n_boot=2000)
+    return df, summarize(df)
 
 
 def _pages(path) -> int:
@@ -116,7 +116,7 @@ def test_the_sweep_is_found(frames):
 
 def test_study_report_pages_and_pngs(results_path, tmp_path):
     reflown = [(_head_on_result(True), _head_on_result(False))]
-    paths = write_study_report(results_path, tmp_path / "study.pdf", reflown, png_dir=tmp_path / "png", n_boot=2000)
+    paths = write_study_report(results_path, tmp_path / "study.pdf", reflown, png_dir=tmp_path / "png")
     # summary, CDF, rates per arm, one sensitivity page, one failure map page (4 arms), one worst encounter
     assert _pages(paths[0]) == 6
     assert len(paths) == 7
@@ -125,7 +125,7 @@ def test_study_report_pages_and_pngs(results_path, tmp_path):
 
 
 def test_study_report_without_reflown(results_path, tmp_path):
-    paths = write_study_report(results_path, tmp_path / "plain.pdf", None, n_boot=2000)
+    paths = write_study_report(results_path, tmp_path / "plain.pdf", None)
     assert paths == [tmp_path / "plain.pdf"] and _pages(paths[0]) == 5
 
 

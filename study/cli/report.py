@@ -19,7 +19,6 @@ def register(sub) -> None:
     p.add_argument("--worst", type=int, default=3, metavar="N", help="re-fly and draw the N worst runs (default 3)")
     p.add_argument("--arm", default=None, help="take the worst runs of this arm only (default: any equipped arm)")
     p.add_argument("--png-dir", type=Path, default=None, help="also write one PNG per page here")
-    p.add_argument("--n-boot", type=int, default=None, help="bootstrap draws of the risk-ratio interval")
     p.add_argument("--stress", action="store_true",
                    help="a stress study (study/studies/stress.toml): write the stress report instead, with the "
                         "holds/degrades/breaks table and the worst encounter of every arm (--worst is per arm)")
@@ -63,8 +62,8 @@ def _run(args) -> int:
             warning = mismatch_warning(result) if result is not None else None
             if warning:
                 print(warning, file=sys.stderr)
-    paths = write_report(lambda pdf, png: write_study_report(args.results, pdf, reflown=pairs, png_dir=png,
-                                                             n_boot=args.n_boot), args.out, args.png_dir)
+    paths = write_report(lambda pdf, png: write_study_report(args.results, pdf, reflown=pairs, png_dir=png),
+                         args.out, args.png_dir)
     pngs = f", {len(paths) - 1} PNGs in {args.png_dir}" if args.png_dir else ""
     print(f"{args.out}: study report, {len(pairs)} worst runs re-flown{pngs}")
     return 0
@@ -84,8 +83,7 @@ def _stress(args) -> int:
             if warning:
                 print(warning, file=sys.stderr)
             pairs.append((on, off))
-    kwargs = {} if args.n_boot is None else {"n_boot": args.n_boot}
-    paths = write_report(lambda pdf, png: write_stress_report(args.results, pdf, reflown=pairs, png_dir=png,
-                                                              **kwargs), args.out, args.png_dir)
+    paths = write_report(lambda pdf, png: write_stress_report(args.results, pdf, reflown=pairs, png_dir=png),
+                         args.out, args.png_dir)
     print(f"{args.out}: stress report ({len(paths) - 1} PNGs), worst encounter of {len(pairs)} arms re-flown")
     return 0

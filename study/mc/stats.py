@@ -10,13 +10,15 @@ Definitions (``study.encounter.metrics`` holds the thresholds; every rate is ove
     false maneuver  share of non-threatening encounters in which the SAA manoeuvred at all.
 
 Intervals. Every rate gets the Wilson score interval: unlike the Wald interval it stays inside [0, 1] and keeps
-its coverage at 0 and n successes, which is where a good SAA lives. The risk ratio gets a paired bootstrap over
-encounters: both arms fly the same encounters on the same seeds, so their NMAC counts are correlated and the Katz
-log interval (two independent binomials) would be too wide, and it has no answer for zero counts. Resampling
-encounters only changes the counts of the four (arm, unequipped) NMAC cells, so the bootstrap draws those counts
-from a multinomial: exactly the resampling of encounters, in O(n_boot) whatever the study size. Zero counts:
-no unequipped NMAC -> the ratio is undefined (NaN, with a note); no arm NMAC -> the ratio is 0 and the interval
-is [0, upper], the upper bound being the arm's Wilson upper limit over the unequipped P(NMAC) (one-sided, noted).
+its coverage at 0 and n successes, which is where a good SAA lives. The risk ratio gets the score interval for the
+ratio of two paired proportions (Tang, Tang & Chan 2003; Nam & Blackwelder 2002): both arms fly the same
+encounters on the same seeds, so their NMACs are correlated, which the Katz log interval (two independent
+binomials) ignores. The interval is every ratio theta that a score test of ``p_arm = theta p_ref`` does not reject,
+the variance taken at the maximum-likelihood cell probabilities under that hypothesis (closed form,
+``_constrained_p21``). It stays proper where a bootstrap over encounters degenerates: when the arm and the
+unequipped NMACs coincide encounter for encounter every resample gives the ratio 1, while the score interval is
+``[k / (k + z^2), 1 + z^2 / k]``. Zero arm NMACs give ``[0, upper]``; zero unequipped NMACs give an undefined
+ratio (NaN) and ``[k_arm / z^2, inf]``. docs/monte-carlo.md has the choice and its coverage check.
 """
 
 from __future__ import annotations
@@ -26,10 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
+from scipy.optimize import brentq
 from scipy.stats import norm
-
-BOOTSTRAP_DRAWS = 10_000
-BOOTSTRAP_SEED = 20_240_611
 
 
 def wilson_interval(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
@@ -59,39 +59,56 @@ class RiskRatio:
     note: str = ""
 
 
-def paired_risk_ratio(event_arm, event_ref, confidence: float = 0.95, n_boot: int = BOOTSTRAP_DRAWS,
-                      seed: int = BOOTSTRAP_SEED) -> RiskRatio:
-    """Risk ratio ``sum(event_arm) / sum(event_ref)`` of paired outcomes (same encounters), paired bootstrap CI."""
+def _constrained_p21(n11: int, n12: int, n21: int, n: int, theta: float) -> float:
+    """Maximum-likelihood probability of the cell (arm no, unequipped yes) under ``p_arm = theta p_ref``: the
+    feasible root of A x^2 + B x + C = 0 (Tang, Tang & Chan 2003, eq. 4)."""
+    a = n * (1.0 + theta)
+    b = (n11 + n21) * theta**2 - (n11 + n12 + 2 * n21)
+    c = n21 * (1.0 - theta) * (n11 + n12 + n21) / n
+    return max(0.0, (-b + math.sqrt(max(0.0, b * b - 4.0 * a * c))) / (2.0 * a))
+
+
+def paired_score_statistic(n11: int, n12: int, n21: int, n: int, theta: float) -> float:
+    """Score statistic of ``p_arm = theta p_ref`` for paired counts (n11 both, n12 arm only, n21 unequipped only);
+    decreasing in theta, standard normal under the hypothesis for large n."""
+    num = n11 + n12 - theta * (n11 + n21)
+    var = n * ((1.0 + theta) * _constrained_p21(n11, n12, n21, n, theta) + (n11 + n12 + n21) / n * (theta - 1.0))
+    if var <= 0.0:
+        return 0.0 if num == 0 else math.copysign(math.inf, num)
+    return num / math.sqrt(var)
+
+
+def paired_ratio_interval(n11: int, n12: int, n21: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Score interval of ``p_arm / p_ref`` from paired counts: ``{theta : |T(theta)| <= z}``."""
+    z = float(norm.ppf(0.5 + confidence / 2.0))
+    k_arm, k_ref = n11 + n12, n11 + n21
+
+    def t(log_theta: float, target: float) -> float:
+        return paired_score_statistic(n11, n12, n21, n, math.exp(log_theta)) - target
+
+    lo_edge, hi_edge = math.log(1e-9), math.log(1e9)
+    lo = 0.0 if k_arm == 0 else math.exp(brentq(t, lo_edge, hi_edge, args=(z,), xtol=1e-12))
+    hi = math.inf if k_ref == 0 else math.exp(brentq(t, lo_edge, hi_edge, args=(-z,), xtol=1e-12))
+    return lo, hi
+
+
+def paired_risk_ratio(event_arm, event_ref, confidence: float = 0.95) -> RiskRatio:
+    """Risk ratio ``sum(event_arm) / sum(event_ref)`` of paired outcomes (same encounters), with the paired score
+    interval (``paired_ratio_interval``)."""
     a = np.asarray(event_arm, dtype=bool)
     r = np.asarray(event_ref, dtype=bool)
     if a.shape != r.shape or a.ndim != 1:
         raise ValueError("event_arm and event_ref must be 1-D and of the same length (paired by encounter)")
     n = int(a.size)
     k_arm, k_ref = int(a.sum()), int(r.sum())
+    if n == 0:
+        return RiskRatio(math.nan, math.nan, math.nan, 0, 0, 0, "no paired encounters")
+    n11 = int(np.sum(a & r))
+    lo, hi = paired_ratio_interval(n11, k_arm - n11, k_ref - n11, n, confidence)
     if k_ref == 0:
-        return RiskRatio(math.nan, math.nan, math.nan, k_arm, k_ref, n, "no unequipped NMAC: ratio undefined")
-    ratio = k_arm / k_ref
-    if k_arm == 0:
-        upper = wilson_interval(0, n, confidence)[1] / (k_ref / n)
-        return RiskRatio(0.0, 0.0, upper, k_arm, k_ref, n, "no arm NMAC: [0, Wilson upper / P_ref]")
-    # Cells: both, arm only, unequipped only, neither.
-    both = int(np.sum(a & r))
-    cells = np.array([both, k_arm - both, k_ref - both, n - k_arm - k_ref + both], dtype=float) / n
-    rng = np.random.default_rng(seed)
-    draws = rng.multinomial(n, cells, size=n_boot)
-    num = draws[:, 0] + draws[:, 1]
-    den = draws[:, 0] + draws[:, 2]
-    valid = den > 0
-    ratios = num[valid] / den[valid]
-    tail = (1.0 - confidence) / 2.0
-    lo, hi = (float(x) for x in np.quantile(ratios, [tail, 1.0 - tail]))
-    note = ""
-    dropped = 1.0 - valid.mean()
-    if dropped > 0:
-        note = f"{dropped:.1%} of resamples had no unequipped NMAC"
-        if dropped > tail:
-            hi, note = math.inf, note + ": upper limit unbounded"
-    return RiskRatio(ratio, lo, hi, k_arm, k_ref, n, note)
+        note = "no unequipped NMAC: ratio undefined" + ("" if k_arm else ", interval [0, inf]")
+        return RiskRatio(math.nan, lo, hi, k_arm, k_ref, n, note)
+    return RiskRatio(k_arm / k_ref, lo, hi, k_arm, k_ref, n, "no arm NMAC: one-sided [0, upper]" if k_arm == 0 else "")
 
 
 def _rate(flags: pd.Series, confidence: float) -> dict[str, float]:
@@ -111,8 +128,7 @@ def _distribution(values: pd.Series) -> dict[str, float]:
             "min": float(v.min()), "max": float(v.max())}
 
 
-def summarize(df: pd.DataFrame, confidence: float = 0.95, n_boot: int = BOOTSTRAP_DRAWS,
-              seed: int = BOOTSTRAP_SEED) -> pd.DataFrame:
+def summarize(df: pd.DataFrame, confidence: float = 0.95) -> pd.DataFrame:
     """One row per arm from ``store.load_results``: rates with intervals, risk ratio, distribution summaries."""
     ok = df[df["status"] == "ok"]
     threat = ok[ok["threatening"].astype(bool)]
@@ -132,7 +148,7 @@ def summarize(df: pd.DataFrame, confidence: float = 0.95, n_boot: int = BOOTSTRA
         paired = a_thr.set_index("encounter_index")["nmac"]
         common = paired.index.intersection(ref.index)
         rr = paired_risk_ratio(paired.loc[common].astype(bool).to_numpy(), ref.loc[common].astype(bool).to_numpy(),
-                               confidence, n_boot, seed)
+                               confidence)
         row.update(risk_ratio=rr.ratio, risk_ratio_lo=rr.lo, risk_ratio_hi=rr.hi, risk_ratio_note=rr.note)
         for metric in ("min_separation_m", "max_path_deviation_m", "time_to_rejoin_s"):
             for key, value in _distribution(a_thr[metric]).items():
@@ -142,9 +158,10 @@ def summarize(df: pd.DataFrame, confidence: float = 0.95, n_boot: int = BOOTSTRA
 
 
 def format_summary(summary: pd.DataFrame) -> str:
-    """A plain-text table of the main numbers of ``summarize``."""
-    lines = [f"{'arm':<28} {'P(NMAC) [95% CI]':<26} {'risk ratio [95% CI]':<24} {'LoWC rate [95% CI]':<26} "
-             f"{'false man. [95% CI]':<26} {'min sep p50 m':>13}"]
+    """A plain-text table of the main numbers of ``summarize``: every rate as k/n with its interval, beside the
+    arm's runs and how many of them failed (left out of every rate)."""
+    lines = [f"{'arm':<28} {'runs (failed)':>14} {'P(NMAC) [95% CI]':<26} {'risk ratio [95% CI]':<24} "
+             f"{'LoWC rate [95% CI]':<26} {'false man. [95% CI]':<26} {'min sep p50 m':>13}"]
 
     def rate(r, key):
         return f"{r[f'{key}_k']}/{r[f'{key}_n']} [{r[f'{key}_lo']:.3f}, {r[f'{key}_hi']:.3f}]"
@@ -156,6 +173,11 @@ def format_summary(summary: pd.DataFrame) -> str:
             rr = "undefined"
         else:
             rr = f"{r['risk_ratio']:.3f} [{r['risk_ratio_lo']:.3f}, {r['risk_ratio_hi']:.3f}]"
-        lines.append(f"{str(r['arm'])[:28]:<28} {rate(r, 'nmac'):<26} {rr:<24} {rate(r, 'lowc'):<26} "
+        runs = f"{r['runs']} ({r['failed']})"
+        lines.append(f"{str(r['arm'])[:28]:<28} {runs:>14} {rate(r, 'nmac'):<26} {rr:<24} {rate(r, 'lowc'):<26} "
                      f"{rate(r, 'false_maneuver'):<26} {r['min_separation_m_p50']:>13.1f}")
+    failed = int(summary["failed"].sum()) if len(summary) else 0
+    if failed:
+        lines.append(f"{failed} failed runs are left out of every rate above (their reasons: the error column of "
+                     "saa export --csv)")
     return "\n".join(lines)

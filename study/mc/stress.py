@@ -5,7 +5,7 @@ Every stressed arm of a stress study names its ``dimension`` and ``value`` (``[[
 (``"range: d_min 50 m"``) for the tables, and is not parsed. The arm named ``REFERENCE``
 ("paper") flies the paper's assumptions (envelope logic, skid turns, airspeed hold, d_min 150 m, the study's
 camera, a straight intruder, calm air). Every arm flies the same encounters on the same seeds, so each arm is
-compared with the reference *paired*, by the same bootstrap as the risk ratio (``study.mc.stats``).
+compared with the reference *paired*, by the same paired score interval as the risk ratio (``study.mc.stats``).
 
 An arm that changes the world rather than the aircraft's equipment (the intruder's behaviour, the atmosphere)
 has an unequipped twin flown in the same world, named ``"<arm> | unequipped"`` (``saa_enabled = false``); its
@@ -99,11 +99,10 @@ def _paired_nmac(threat: pd.DataFrame, arm_id: int) -> pd.Series:
 TWIN = " | unequipped"
 
 
-def verdicts(df: pd.DataFrame, axes: dict[str, Axis], confidence: float = 0.95,
-             n_boot: int = 10_000) -> list[ArmVerdict]:
+def verdicts(df: pd.DataFrame, axes: dict[str, Axis], confidence: float = 0.95) -> list[ArmVerdict]:
     """One verdict per equipped arm of a stress study's results (``study.mc.store.load_results``); ``axes``: each
     stressed arm's dimension and value (``stored_axes``, ``axes_of``); an arm without one is its own dimension."""
-    summary = summarize(df, confidence=confidence, n_boot=n_boot).set_index("arm_id")
+    summary = summarize(df, confidence=confidence).set_index("arm_id")
     names = summary["arm"].to_dict()
     by_name = {n: i for i, n in names.items()}
     equipped = df.groupby("arm_id")["saa_enabled"].first().astype(bool).to_dict()
@@ -124,7 +123,7 @@ def verdicts(df: pd.DataFrame, axes: dict[str, Axis], confidence: float = 0.95,
             rr = row["risk_ratio"], row["risk_ratio_lo"], row["risk_ratio_hi"]
             common = events.index.intersection(ref_events.index)
             vs_ref = paired_risk_ratio(events.loc[common].to_numpy(), ref_events.loc[common].to_numpy(),
-                                       confidence, n_boot)
+                                       confidence)
             if math.isnan(vs_ref.ratio):
                 worse = row["nmac_lo"] > summary.loc[ref_id, "nmac_hi"]
             else:
@@ -132,7 +131,7 @@ def verdicts(df: pd.DataFrame, axes: dict[str, Axis], confidence: float = 0.95,
         else:  # a changed world: risk ratio against its own unequipped twin
             base = _paired_nmac(threat, twin)
             common = events.index.intersection(base.index)
-            own = paired_risk_ratio(events.loc[common].to_numpy(), base.loc[common].to_numpy(), confidence, n_boot)
+            own = paired_risk_ratio(events.loc[common].to_numpy(), base.loc[common].to_numpy(), confidence)
             rr = own.ratio, own.lo, own.hi
             vs_ref = RiskRatio(math.nan, math.nan, math.nan, own.k_arm, own.k_ref, own.n, "different world")
             worse = own.lo > summary.loc[ref_id, "risk_ratio_hi"]
