@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 
 MODELS = {"host": "host_uav", "c172p": "c172p"}
 DEFAULT_AIRSPEED_M_S = {"host": 20.0, "c172p": 50.0}
@@ -36,6 +37,13 @@ def _run(args) -> int:
     airspeed = args.airspeed if args.airspeed is not None else DEFAULT_AIRSPEED_M_S[args.aircraft]
     heading = math.radians(args.heading_deg)
     init = AircraftInit(model, (0.0, 0.0, -args.altitude), heading, 0.0, airspeed)
+    try:
+        from study.world.trim_envelope import check_trimmable
+
+        check_trimmable(model, (airspeed, airspeed), (args.altitude, args.altitude), "saa fly", "--airspeed")
+    except ValueError as exc:
+        print(exc, file=sys.stderr)
+        return 2
     try:
         ac = JSBSimAircraft(model)
         ac.reset(init, turn_mode=TurnMode[args.turn_mode.upper()], airspeed_hold=not args.no_airspeed_hold)

@@ -22,10 +22,13 @@ from typing import Any
 
 from saa_core.params import SAAParams
 from study.encounter import schema
+from study.encounter.clock import FrameRateError, check_frame_rate
 from study.encounter.intruder import Behaviour, IntruderManeuver
 from study.encounter.schema import Logic, ScenarioError, Turbulence
+from study.world.aircraft_registry import UnknownAircraft, check_aircraft
 from study.world.autopilot import TurnMode
 from study.world.sensor import SensorParams
+from study.world.trim_envelope import TrimEnvelopeError, check_trimmable
 from study.world.vehicle import AircraftInit, FlightModel, wing_span_m
 
 __all__ = ["Atmosphere", "Scenario", "ScenarioError", "build_scenario", "check_flyable", "load_scenario",
@@ -139,7 +142,23 @@ def build_scenario(
         roll_compensation=pipeline["roll_compensation"], range_oracle=pipeline["range_oracle"],
     )
     check_flyable(scenario)
+    check_clock_and_trim(scenario)
     return scenario
+
+
+def check_clock_and_trim(scenario: Scenario) -> None:
+    """Raise ``ScenarioError`` for a frame rate that does not divide the physics rate (``study.encounter.clock``)
+    and, in JSBSim, for an aircraft started at an airspeed outside its trim envelope
+    (``study.world.trim_envelope``)."""
+    src = scenario.source
+    try:
+        check_frame_rate(scenario.physics_rate_hz, scenario.sensor.frame_rate_hz, f"{src}: [sensor]")
+        if scenario.dynamics is FlightModel.JSBSIM:  # the kinematic reference flies any speed
+            for section, init in (("host", scenario.host), ("intruder", scenario.intruder)):
+                altitude_m = -init.position_ned_m[2]
+                check_trimmable(init.aircraft, (init.airspeed_m_s,) * 2, (altitude_m,) * 2, f"{src}: [{section}]")
+    except (FrameRateError, TrimEnvelopeError) as exc:
+        raise ScenarioError(str(exc)) from None
 
 
 def _read_table(source: str, group: str, table: dict[str, Any], spec: dict[str, Any]) -> dict[str, Any]:
@@ -203,7 +222,7 @@ def scenario_from_mapping(data: dict[str, Any], source: str = "<mapping>") -> Sc
     where = f"{source}: [scenario]"
     schema.reject_unknown(where, sc, tuple(schema.SCENARIO))
     head = schema.read(where, sc, schema.SCENARIO)
-    origin_table = data.get("origin", {})
+    origin_table = _option_table(source, "origin", data.get("origin", {}))
     schema.reject_unknown(f"{source}: [origin]", origin_table, tuple(schema.ORIGIN))
     origin = schema.read(f"{source}: [origin]", origin_table, schema.ORIGIN)
     host = _aircraft(source, "host", _table(data, "host", source), extra=())
@@ -257,8 +276,12 @@ def _aircraft(source: str, section: str, table: dict[str, Any], extra: tuple[str
     where = f"{source}: [{section}]"
     schema.reject_unknown(where, table, (*schema.AIRCRAFT, *extra))
     values = schema.read(where, table, schema.AIRCRAFT)
+    try:
+        aircraft = check_aircraft(values["aircraft"], f"{where} aircraft")
+    except UnknownAircraft as exc:
+        raise ScenarioError(str(exc)) from None
     return AircraftInit(
-        aircraft=values["aircraft"],
+        aircraft=aircraft,
         position_ned_m=(values["north_m"], values["east_m"], -values["altitude_m"]),
         heading_rad=math.radians(values["heading_deg"]),
         flight_path_rad=math.radians(values["flight_path_deg"]),

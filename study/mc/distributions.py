@@ -86,6 +86,8 @@ def parse_distribution(where: str, spec: Any) -> Distribution:
             raise DistributionError(f"{where}: a table here needs a 'dist' key (uniform, normal, choice, ...), "
                                     f"got keys {sorted(spec)}")
         kind = spec["dist"]
+        if not isinstance(kind, str):
+            raise DistributionError(f"{where}: dist must be a name (uniform, normal, choice, ...), got {kind!r}")
         allowed = {
             "constant": {"value"},
             "uniform": {"low", "high"},

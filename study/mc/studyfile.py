@@ -232,6 +232,8 @@ def parse_study(source: str, text: str) -> Study:
         _check_non_threatening(source, non_threatening, encounter)
 
     fl = data.get("flight", {})
+    if not isinstance(fl, dict):
+        raise StudyError(f"{_where(source, 'flight')} must be a table, got {fl!r}")
     _check_keys(source, "flight", fl, FLIGHT_FIELDS)
     dynamics = fl.get("dynamics", FlightModel.KINEMATIC.value)  # a study's default: the paper's reference model
     if dynamics not in tuple(FlightModel):
@@ -257,6 +259,7 @@ def parse_study(source: str, text: str) -> Study:
                                  "[flight] dynamics = \"jsbsim\"")
     else:
         _check_rate_autopilot_intruders(source, arms, encounter, non_threatening)
+    _check_aircraft_and_rates(source, host, encounter, non_threatening, arms, dynamics)
     return Study(
         source=source, text=text, data=data, name=name, seed=seed, n_encounters=n, duration_after_cpa_s=after,
         non_threatening_fraction=frac, host=host, encounter=encounter, non_threatening=non_threatening,
@@ -288,6 +291,52 @@ def _check_rate_autopilot_intruders(source: str, arms: list[dict[str, Any]], enc
             raise StudyError(f"{source}: arm {arm['name']!r} sets {bad}, which need an intruder with the rate "
                              f"autopilot ({', '.join(RATE_AUTOPILOT_MODELS)}); [encounter] intruder_aircraft may be "
                              f"{lacking}")
+
+
+PHYSICS_RATE_HZ = 120.0  # what study.mc.flight flies every encounter at
+
+
+def _check_aircraft_and_rates(source: str, host: dict[str, Any], encounter: dict[str, Any],
+                              non_threatening: dict[str, Any], arms: list[dict[str, Any]], dynamics: str) -> None:
+    """Before the first run: every aircraft name is a supported one, every airspeed it may be sampled at trims
+    (JSBSim; ``study.world.trim_envelope``, at the altitudes its start may take) and every frame rate (base
+    ``[sensor]`` and each arm's) divides the physics rate (``study.encounter.clock``)."""
+    from study.encounter.clock import check_frame_rate
+    from study.world.aircraft_registry import check_aircraft
+    from study.world.trim_envelope import check_trimmable
+
+    try:
+        hosts = [check_aircraft(a, f"{_where(source, 'host', 'aircraft')}") for a in host["aircraft"].support()]
+        intruders: set[str] = set()
+        for table, laws in (("encounter", encounter), ("non_threatening", non_threatening)):
+            if "intruder_aircraft" in laws:
+                intruders |= {check_aircraft(a, _where(source, table, "intruder_aircraft"))
+                              for a in laws["intruder_aircraft"].support()}
+        for arm in arms:
+            rate = arm["overrides"].get("sensor.frame_rate_hz")
+            if rate is not None:
+                check_frame_rate(PHYSICS_RATE_HZ, float(rate), f"{source}: arm {arm['name']!r}",
+                                 "sensor.frame_rate_hz")
+        if dynamics != "jsbsim":
+            return
+        z_lo, z_hi = host["position_ned_m"][2].bounds()
+        host_alt = (-z_hi, -z_lo)
+        for name in hosts:
+            check_trimmable(name, host["airspeed_m_s"].bounds(), host_alt, _where(source, "host"))
+        # the intruder starts miss_vertical_m away from the host's CPA altitude, less its climb until the CPA
+        spread = 0.0
+        for laws in (encounter, non_threatening):
+            mv = laws.get("miss_vertical_m", encounter["miss_vertical_m"]).bounds()
+            vz = laws.get("intruder_vertical_rate_m_s", encounter["intruder_vertical_rate_m_s"]).bounds()
+            t = laws.get("time_to_cpa_s", encounter["time_to_cpa_s"]).bounds()[1]
+            spread = max(spread, max(abs(x) for x in mv) + max(abs(x) for x in vz) * t)
+        intruder_alt = (max(0.0, host_alt[0] - spread), host_alt[1] + spread)
+        for name in sorted(intruders):
+            speeds = encounter["intruder_airspeed_m_s"]
+            law = speeds[name] if isinstance(speeds, dict) else speeds
+            check_trimmable(name, law.bounds(), intruder_alt, _where(source, "encounter"), "intruder_airspeed_m_s")
+    except ValueError as exc:
+        raise StudyError(str(exc)) from None
 
 
 def load_study(path: str | Path) -> Study:

@@ -16,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+import re
 import sys
 import tempfile
 import time
@@ -29,6 +30,7 @@ import numpy as np
 
 from study.errors import AircraftDiverged, SAAStudyError
 from study.world import properties as P
+from study.world.aircraft_registry import JSBSIM_MODELS, PROJECT_AIRCRAFT_DIR, check_aircraft, model_xml
 from study.world.autopilot import Line, LineHold, RateAutopilot, TurnMode, make_line_hold
 from study.world.geodesy import GeodeticOrigin, LocalFrame
 from study.world.guidance import PathFollower, StraightPath
@@ -36,8 +38,7 @@ from study.world.line_guidance import GUIDANCE_STEPS, LineGuidance, has_line_gui
 from study.world.state import AircraftState
 from study.world.vehicle import AircraftInit
 
-PROJECT_AIRCRAFT_DIR = Path(__file__).resolve().parents[2] / "aircraft"
-BUNDLED_MODELS = ("c172p", "J3Cub", "c182", "t6texan2")  # taken from JSBSim's package: the GA intruders
+BUNDLED_MODELS = JSBSIM_MODELS  # the only things taken from JSBSim's package
 HOLD_RATE_HZ = 10.0  # outer-loop (line hold) rate, the SAA command rate
 
 _STATE_PROPS = (
@@ -107,8 +108,32 @@ def quiet_c_output() -> Iterator[list[str]]:
             captured.append(sink.read().decode(errors="replace"))
 
 
+def refuse_output_directives(xml_path: Path) -> None:
+    """Refuse a model whose top level holds JSBSim ``<output>`` directives (files, sockets): a loaded model must
+    write nothing (``SAAStudyError``). Component ``<output>`` elements (an FCS property) are not directives."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.parse(xml_path).getroot()
+    except (OSError, ET.ParseError) as exc:
+        raise SAAStudyError(f"{xml_path}: cannot read the aircraft model ({exc})") from None
+    if root.findall("output"):
+        raise SAAStudyError(f"{xml_path}: the model holds <output> directives (files or sockets); remove them, "
+                            "the study writes its own outputs")
+
+
 def load_fdm(model: str, aircraft_dir: Path = PROJECT_AIRCRAFT_DIR, rate_hz: float = 120.0):
-    """A quiet FGFDMExec with ``model`` loaded: a folder of ``aircraft_dir`` or JSBSim's bundled c172p."""
+    """A quiet FGFDMExec with ``model`` loaded, output directives off: a registered model
+    (``study.world.aircraft_registry``), or, when a caller passes its own ``aircraft_dir`` (benchmarks), a plain
+    folder name in it. Never a path."""
+    if Path(aircraft_dir) == PROJECT_AIRCRAFT_DIR or model in BUNDLED_MODELS:
+        check_aircraft(model, "JSBSim model")
+        xml_path = model_xml(model)
+    elif not re.fullmatch(r"[A-Za-z0-9_-]+", str(model)):
+        raise SAAStudyError(f"JSBSim model {model!r}: a model is named by its folder (letters, digits, _ and -)")
+    else:
+        xml_path = Path(aircraft_dir) / model / f"{model}.xml"
+    refuse_output_directives(xml_path)
     with quiet_c_output() as log:
         fdm = jsbsim.FGFDMExec(jsbsim.get_default_root_dir())
         fdm.set_debug_level(0)
@@ -116,6 +141,7 @@ def load_fdm(model: str, aircraft_dir: Path = PROJECT_AIRCRAFT_DIR, rate_hz: flo
         if model not in BUNDLED_MODELS:
             fdm.set_aircraft_path(str(aircraft_dir))
         ok = fdm.load_model(model)
+        fdm.disable_output()  # again: load_model may have added the model's own output instances
     if not ok:
         raise SAAStudyError(f"JSBSim could not load model {model!r}:\n{''.join(log)}")
     fdm.set_dt(1.0 / rate_hz)
