@@ -138,3 +138,21 @@ def test_summary_rates_are_over_ok_runs_only_and_say_so():
     row = summary.iloc[0]
     assert (row["runs"], row["failed"], row["nmac_k"], row["nmac_n"]) == (8, 2, 2, 6)
     assert "2/6" in format_summary(summary) and "8 (2)" in format_summary(summary)
+
+
+def test_a_flight_function_that_does_not_exist_is_refused_before_any_run(tmp_path, capsys):
+    study = tmp_path / "s.toml"
+    study.write_text(LEVEL_STUDY)
+    for spec in ("nonsense", "no.such.module:fly", "tests.test_mc_flights:no_such_function"):
+        assert main(["mc", str(study), "--out", str(tmp_path / "r.sqlite"), "--flight", spec]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and f"--flight {spec!r}" in err and "package.module:function" in err
+    assert not (tmp_path / "r.sqlite").exists()
+
+
+def test_saa_fly_refuses_bad_numbers_in_one_line(capsys):
+    for argv in (["--seconds", "-5"], ["--seconds", "nan"], ["--altitude", "5"],
+                 ["--aircraft", "c172p", "--airspeed", "75"]):
+        assert main(["fly", *argv]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and "Traceback" not in err, err

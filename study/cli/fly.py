@@ -33,6 +33,12 @@ def _run(args) -> int:
     from study.world.autopilot import TurnMode
     from study.world.vehicle import AircraftInit
 
+    for flag, value, low in (("--seconds", args.seconds, 0.1), ("--step-rate", abs(args.step_rate), 0.0),
+                             ("--step-at", args.step_at, 0.0), ("--step-duration", args.step_duration, 0.0),
+                             ("--altitude", args.altitude, 30.0)):
+        if not (math.isfinite(value) and value >= low):
+            print(f"saa fly: {flag} = {value:g}: allowed a finite number >= {low:g}", file=sys.stderr)
+            return 2
     model = MODELS[args.aircraft]
     airspeed = args.airspeed if args.airspeed is not None else DEFAULT_AIRSPEED_M_S[args.aircraft]
     heading = math.radians(args.heading_deg)

@@ -49,6 +49,14 @@ def _run(args) -> int:
         print("saa mc: --retry-failed needs --resume", file=sys.stderr)
         return 2
     resume_cmd = f"saa mc {args.study} --out {args.out} --resume"
+    from study.mc.runner import resolve_flight
+
+    try:
+        resolve_flight(args.flight or DEFAULT_FLIGHT)  # here, not as a failed run on every worker
+    except (ImportError, AttributeError, ValueError) as exc:
+        print(f"saa mc: --flight {args.flight!r}: {exc}; allowed: package.module:function, e.g. "
+              f"{DEFAULT_FLIGHT}", file=sys.stderr)
+        return 2
     try:
         study = load_study(args.study)
         check_output(args.out, [args.study], "--out results file")
