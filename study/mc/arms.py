@@ -184,6 +184,8 @@ def _explicit_arms(source: str, explicit: Any) -> list[tuple[str, dict[str, Any]
     out = []
     for k, arm in enumerate(explicit):
         where = f"{source}: [[arm]] #{k + 1}"
+        if not isinstance(arm, dict):
+            raise ValueError(f"{where} must be a table ({', '.join(ARM_FIELDS)}), got {arm!r}")
         unknown = sorted(set(arm) - set(ARM_FIELDS))
         if unknown:
             raise ValueError(f"{where}: unknown field(s) {unknown}; allowed {list(ARM_FIELDS)}")
@@ -211,6 +213,8 @@ def _sweep_arms(source: str, sweep: Any, study_seed: int) -> list[tuple[str, dic
     unknown = sorted(set(sweep) - {"mode", "n_arms", "parameters"})
     if unknown:
         raise ValueError(f"{where}: unknown field(s) {unknown}; allowed ['mode', 'n_arms', 'parameters']")
+    if not isinstance(sweep.get("parameters", {}), dict):
+        raise ValueError(f"{where} parameters: must be a table of dotted names, got {sweep['parameters']!r}")
     params = _flatten("", sweep.get("parameters", {}))
     if not params:
         raise ValueError(f"{where} parameters: name at least one parameter to sweep")
