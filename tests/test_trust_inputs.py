@@ -70,17 +70,21 @@ def test_the_trim_envelope_file_agrees_with_jsbsim():
 
 
 def test_speeds_outside_the_trim_envelope_are_refused_before_flying(tmp_path):
-    text = HEAD_ON.replace('aircraft = "host_uav"\nnorth_m = 1500.0', 'aircraft = "c172p"\nnorth_m = 1500.0')
-    text = text.replace("span_m = 2.8956", "span_m = 11.0")
-    assert 'aircraft = "c172p"' in text
-    fast = text.replace("airspeed_m_s = 20.0       # the paper does not", "airspeed_m_s = 75.0  # the paper does not")
+    import tomllib
+
+    import tomli_w
+
+    data = tomllib.loads(HEAD_ON)
+    data["intruder"].update(aircraft="c172p", span_m=11.0, airspeed_m_s=75.0)
+    fast = tomli_w.dumps(data)
     with pytest.raises(ScenarioError, match=r"\[intruder\] airspeed_m_s = 75 m/s: aircraft 'c172p' trims level"):
         load_scenario(scenario_file(tmp_path, fast))
-    ok = fast.replace("airspeed_m_s = 75.0", "airspeed_m_s = 50.0")
-    assert load_scenario(scenario_file(tmp_path, ok, "ok.toml")).intruder.airspeed_m_s == 50.0
+    data["intruder"]["airspeed_m_s"] = 50.0
+    assert load_scenario(scenario_file(tmp_path, tomli_w.dumps(data), "ok.toml")).intruder.airspeed_m_s == 50.0
     # the kinematic reference flies any speed
-    assert load_scenario(scenario_file(tmp_path, fast.replace('dynamics = "jsbsim"', 'dynamics = "kinematic"'),
-                                       "k.toml")).intruder.airspeed_m_s == 75.0
+    data["intruder"]["airspeed_m_s"] = 75.0
+    data["scenario"]["dynamics"] = "kinematic"
+    assert load_scenario(scenario_file(tmp_path, tomli_w.dumps(data), "k.toml")).intruder.airspeed_m_s == 75.0
     study = LEVEL_STUDY.replace('intruder_aircraft = "host_uav"', 'intruder_aircraft = "c172p"') + \
         '[flight]\ndynamics = "jsbsim"\n'
     with pytest.raises(StudyError, match=r"intruder_airspeed_m_s = 20 m/s: aircraft 'c172p' trims level"):
