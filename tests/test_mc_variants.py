@@ -42,3 +42,16 @@ def test_the_per_run_csv_gives_the_same_table(tmp_path):
     path = tmp_path / "runs.csv"
     df.to_csv(path, index=False)
     assert table(load_runs(str(path))) == table(df)
+
+
+def test_a_study_may_name_a_sensor_profile_and_a_post_end_reading():
+    import pytest
+
+    from study.mc.arms import check_override
+
+    assert check_override("variants-realistic.toml [sensor]", "sensor.profile", "realistic") == "realistic"
+    with pytest.raises(ValueError, match="a string"):
+        check_override("x.toml [sensor]", "sensor.profile", 3.0)
+    assert check_override("x.toml [[arm]]", "saa.after_end", "hold") == "hold"
+    with pytest.raises(ValueError, match="one of path, eq17, hold, latched_off"):
+        check_override("x.toml [[arm]]", "saa.after_end", "circle")

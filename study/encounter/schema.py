@@ -126,12 +126,12 @@ class Param:
 
     cls: type
     field: str
-    kind: str  # "bool" | "int" | "real" | "choice"
+    kind: str  # "bool" | "int" | "real" | "text" | "choice"
     choices: tuple[str, ...] = ()
 
     @property
     def allowed(self) -> str:
-        return {"bool": "true or false", "int": "an integer", "real": "a number"}.get(
+        return {"bool": "true or false", "int": "an integer", "real": "a number", "text": "a string"}.get(
             self.kind, "one of " + ", ".join(self.choices))
 
     def parse(self, where: str, name: str, value: Any) -> Any:
@@ -139,6 +139,7 @@ class Param:
             "bool": isinstance(value, bool),
             "int": isinstance(value, int) and not isinstance(value, bool),
             "real": is_real(value),
+            "text": isinstance(value, str),
             "choice": value in self.choices,
         }[self.kind]
         if not ok:
@@ -158,7 +159,7 @@ def _build_params(cls: type, table: dict[str, Any]):
 
 
 def _param_fields(cls: type) -> dict[str, Param]:
-    kinds = {"bool": "bool", "int": "int"}
+    kinds = {"bool": "bool", "int": "int", "str": "text"}  # e.g. SensorParams.profile
     return {f.name: Param(cls, f.name, kinds.get(str(f.type), "real")) for f in dataclasses.fields(cls)}
 
 
