@@ -12,7 +12,11 @@ from study.world.vehicle import AircraftInit
 
 @pytest.fixture(scope="module")
 def head_on():
-    return dataclasses.replace(load_scenario("paper-1-head-on"), duration_s=20.0)
+    # The former near-ideal detector (p50 0.5 px), which sees the intruder from the first frame: these tests are
+    # about the engine. With the scenario's calibrated detector the head-on is an NMAC (separation_gold.toml).
+    scenario = load_scenario("paper-1-head-on")
+    near_ideal = dataclasses.replace(scenario.sensor, profile="", detection_p50_px=0.5, detection_scale_px=0.1)
+    return dataclasses.replace(scenario, sensor=near_ideal, duration_s=20.0)
 
 
 def test_same_seed_same_flight_in_one_process(head_on):

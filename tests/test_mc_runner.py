@@ -15,7 +15,7 @@ from study.mc.store import iter_runs, wait_for_rows
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "study" / "studies" / "example.toml"
-N_ENCOUNTERS = 4  # x 3 arms = 12 runs of the real kinematic flight
+N_ENCOUNTERS = 3  # x 4 arms (unequipped, near-ideal-detector, skid, bank) = 12 real flights
 
 COMPARED = ("encounter_index", "arm_id", "seed", "threatening", "inputs_json", "status", "error", "min_separation_m",
             "t_min_s", "horizontal_sep_m", "vertical_sep_m", "nmac", "lowc", "maneuvered", "avoid_start_s",
@@ -107,6 +107,6 @@ def test_a_worker_that_dies_is_retried_and_nothing_is_lost(tmp_path, monkeypatch
     out = tmp_path / "dying.sqlite"
     res = run_study(EXAMPLE, out, workers=2, max_encounters=3, progress=False, flight="tests.test_mc_flights:dying_fly")
     assert (tmp_path / "died-once").exists()  # a worker really died
-    assert (res.total, res.ok, res.failed) == (9, 9, 0)
+    assert (res.total, res.ok, res.failed) == (12, 12, 0)  # 3 encounters x 4 arms
     rows = {(r["encounter_index"], r["arm_id"]): r for r in iter_runs(out)}
-    assert len(rows) == 9 and rows[(1, 1)]["status"] == "ok"
+    assert len(rows) == 12 and rows[(1, 1)]["status"] == "ok"

@@ -26,12 +26,15 @@ PINNED = ("min_separation_m", "avoid_start_s", "avoid_stop_s")
 DEFAULT_TOLERANCE = {"min_separation_m": 5.0, "avoid_start_s": 0.25, "avoid_stop_s": 0.5}
 
 # (scenario, model, turn mode): every shipped scenario in the paper's kinematic reference (with an ideal camera, as
-# the paper, and with the scenario's camera) and in JSBSim with both turn modes -- docs/paper-comparison.md.
+# the paper, and with the scenario's camera) and in JSBSim with both turn modes, and in JSBSim skid with the former
+# near-ideal detector (p50 0.5 px / scale 0.1, every frame) in place of the calibrated one -- docs/paper-comparison.md.
 IDEAL = "kinematic-ideal-camera"
+NEAR_IDEAL = "jsbsim-near-ideal-detector"
 CASES = tuple(
     (scenario, dynamics, turn_mode)
     for scenario in ("paper-1-head-on", "paper-2-crossing", "crossing-90-known-failure")
-    for dynamics, turn_mode in ((IDEAL, "skid"), ("kinematic", "skid"), ("jsbsim", "skid"), ("jsbsim", "bank"))
+    for dynamics, turn_mode in ((IDEAL, "skid"), ("kinematic", "skid"), ("jsbsim", "skid"), ("jsbsim", "bank"),
+                                (NEAR_IDEAL, "skid"))
 )
 
 
@@ -48,10 +51,15 @@ def case_id(case: tuple[str, str, str]) -> str:
 def measure(case: tuple[str, str, str]) -> Measured:
     name, dynamics, turn_mode = case
     scenario = load_scenario(name)
-    if dynamics == IDEAL:  # no noise, every target in view detected
-        ideal = dataclasses.replace(scenario.sensor, pixel_noise_px=0.0, detection_p50_px=0.0, detection_scale_px=0.0)
+    if dynamics == IDEAL:  # no noise, every target in view detected (the pixel-size detector, not the profile's)
+        ideal = dataclasses.replace(scenario.sensor, pixel_noise_px=0.0, detection_p50_px=0.0, detection_scale_px=0.0,
+                                    profile="")
         scenario = dataclasses.replace(scenario, sensor=ideal)
         dynamics = "kinematic"
+    elif dynamics == NEAR_IDEAL:
+        near_ideal = dataclasses.replace(scenario.sensor, profile="", detection_p50_px=0.5, detection_scale_px=0.1)
+        scenario = dataclasses.replace(scenario, sensor=near_ideal)
+        dynamics = "jsbsim"
     scenario = dataclasses.replace(scenario, dynamics=dynamics, turn_mode=turn_mode)
     on, off = run_encounter(scenario, saa_enabled=True), run_encounter(scenario, saa_enabled=False)
     return Measured(on.metrics, off.metrics)
