@@ -127,7 +127,8 @@ def test_calibration_fit_recovers_known_parameters():
 
 from dataclasses import replace  # noqa: E402
 
-from study.world.sensor import CameraSensor, SensorParams, make_sensor  # noqa: E402
+from study.world.camera_choice import make_sensor  # noqa: E402
+from study.world.sensor import CameraSensor, SensorParams  # noqa: E402
 from study.world.sensor_profile import load_profile  # noqa: E402
 from study.world.state import AircraftState  # noqa: E402
 

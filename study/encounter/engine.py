@@ -32,8 +32,9 @@ from study.encounter.metrics import Metrics, compute_metrics
 from study.encounter.scenario import Scenario, check_flyable
 from study.errors import AircraftDiverged
 from study.world.autopilot import TurnMode
+from study.world.camera_choice import make_sensor
 from study.world.guidance import PathFollower, StraightPath
-from study.world.sensor import make_sensor, undistort_to_bearing
+from study.world.sensor import undistort_to_bearing
 from study.world.vehicle import AircraftInit, FlightModel, Vehicle
 
 

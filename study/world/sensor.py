@@ -49,7 +49,6 @@ __all__ = [
     "SensorParams",
     "apparent_size_px",
     "detection_probability",
-    "make_sensor",
     "undistort_to_bearing",
 ]
 
@@ -220,12 +219,3 @@ class CameraSensor:
         while self._pending and self._pending[0].t_s + latency_s <= t_s + _TIME_TOL_S:
             delivered = self._pending.popleft()
         return delivered
-
-
-def make_sensor(params: SensorParams, rng: np.random.Generator) -> CameraSensor:
-    """The encounter's camera: the statistical detector, or the image pipeline in the loop (``pipeline = "image"``)."""
-    if params.pipeline == "image":
-        from study.world.imaging.in_loop import ImageCameraSensor
-
-        return ImageCameraSensor(params, rng)
-    return CameraSensor(params, rng)
