@@ -32,7 +32,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PROBE = Path(__file__).resolve().with_name("speed_probe.py")
 # The code issue #12 measured (main before the speed work; tagged perf-baseline where tags were kept). The
 # commit, not the tag, so a clone without tags still finds it.
-BASELINE_TAG = "eba32b9ed3b2"
+BASELINE_TAG = "eba32b9be3d5"
 TARGET_RATIO, STRETCH_RATIO, TARGET_STUDY, TARGET_MAIN_MS, TARGET_RSS_MIB = 2.0, 1.5, 1.8, 1.0, 10.0
 
 
