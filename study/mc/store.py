@@ -367,45 +367,39 @@ def require_runs(path: str | Path) -> int:
     return n
 
 
-def read_study(path: str | Path) -> dict[str, Any] | None:
-    """The study row of a results file (read-only), as ``ResultStore.stored_study``."""
+def _fetch_read_only(path: str | Path, sql: str) -> list[tuple]:
+    """All rows of one query on a results file opened read-only (``_read_only``), the connection closed after."""
     conn = _read_only(path)
     try:
-        row = conn.execute("SELECT name, source_path, study_toml, study_json, study_seed, software_version, "
-                           "created_utc FROM study WHERE id = 1").fetchone()
+        return conn.execute(sql).fetchall()
     finally:
         conn.close()
+
+
+def read_study(path: str | Path) -> dict[str, Any] | None:
+    """The study row of a results file (read-only), as ``ResultStore.stored_study``."""
+    rows = _fetch_read_only(path, "SELECT name, source_path, study_toml, study_json, study_seed, software_version, "
+                                  "created_utc FROM study WHERE id = 1")
+    row = rows[0] if rows else None
     keys = ("name", "source_path", "study_toml", "study_json", "study_seed", "software_version", "created_utc")
     return None if row is None else dict(zip(keys, row, strict=True))
 
 
 def failed_runs(path: str | Path) -> int:
     """How many stored runs failed (read-only)."""
-    conn = _read_only(path)
-    try:
-        return int(conn.execute("SELECT COUNT(*) FROM runs WHERE status = 'failed'").fetchone()[0])
-    finally:
-        conn.close()
+    return int(_fetch_read_only(path, "SELECT COUNT(*) FROM runs WHERE status = 'failed'")[0][0])
 
 
 def stored_arms(path: str | Path) -> list[dict[str, Any]]:
     """The arms of a results file (read-only), as ``ResultStore.arms``."""
-    conn = _read_only(path)
-    try:
-        rows = conn.execute("SELECT arm_id, name, saa_enabled, overrides_json FROM arms ORDER BY arm_id").fetchall()
-    finally:
-        conn.close()
+    rows = _fetch_read_only(path, "SELECT arm_id, name, saa_enabled, overrides_json FROM arms ORDER BY arm_id")
     return [{"arm_id": r[0], "name": r[1], "saa_enabled": bool(r[2]), "overrides": json.loads(r[3])} for r in rows]
 
 
 def stored_identities(path: str | Path) -> list[str]:
     """The distinct code identities of the runs of a results file (read-only)."""
-    conn = _read_only(path)
-    try:
-        rows = conn.execute("SELECT DISTINCT COALESCE(code_identity, 'saa-envelope ' || software_version || "
-                            "' (no source hash)') FROM runs ORDER BY 1").fetchall()
-    finally:
-        conn.close()
+    rows = _fetch_read_only(path, "SELECT DISTINCT COALESCE(code_identity, 'saa-envelope ' || software_version || "
+                                  "' (no source hash)') FROM runs ORDER BY 1")
     return [r[0] for r in rows]
 
 

@@ -171,13 +171,8 @@ class CameraSensor:
 
         if draws[1] < p.dropout_probability:
             return None
-        if false_alarm and (not true_detected or draws[3] < p.false_alarm_override_probability):
-            return PixelDetection(t_s, float(draws[4]) * self._width_px, float(draws[5]) * self._height_px, True)
-        if not true_detected:
-            return None
-        u_px = min(max(pixel[0] + p.pixel_noise_px * float(noise[0]), 0.0), self._width_px)
-        v_px = min(max(pixel[1] + p.pixel_noise_px * float(noise[1]), 0.0), self._height_px)
-        return PixelDetection(t_s, u_px, v_px, False)
+        false_px = (float(draws[4]) * self._width_px, float(draws[5]) * self._height_px) if false_alarm else None
+        return self._report(t_s, draws, noise, pixel, true_detected, false_px)
 
     def _capture_profile(
         self, t_s: float, host: AircraftState, intruder_position_ned_m: np.ndarray, intruder_span_m: float
@@ -191,12 +186,18 @@ class CameraSensor:
         true_reported, false_px, burst = model.step(draws, normals, visible, intruder_span_m, range_m)
         if burst or draws[1] < p.dropout_probability:
             return None
-        if false_px is not None and (not true_reported or draws[3] < p.false_alarm_override_probability):
+        return self._report(t_s, draws, normals, pixel, true_reported, false_px)
+
+    def _report(self, t_s: float, draws, noise, pixel, true_detected: bool, false_px) -> PixelDetection | None:
+        """The frame's one report: a false alarm where there is one and it wins (no true detection, or the
+        override draw ``draws[3]``), else the true target with pixel noise, clamped to the image, else nothing."""
+        p = self.params
+        if false_px is not None and (not true_detected or draws[3] < p.false_alarm_override_probability):
             return PixelDetection(t_s, false_px[0], false_px[1], True)
-        if not true_reported:
+        if not true_detected:
             return None
-        u_px = min(max(pixel[0] + p.pixel_noise_px * float(normals[0]), 0.0), self._width_px)
-        v_px = min(max(pixel[1] + p.pixel_noise_px * float(normals[1]), 0.0), self._height_px)
+        u_px = min(max(pixel[0] + p.pixel_noise_px * float(noise[0]), 0.0), self._width_px)
+        v_px = min(max(pixel[1] + p.pixel_noise_px * float(noise[1]), 0.0), self._height_px)
         return PixelDetection(t_s, u_px, v_px, False)
 
     def frame(
