@@ -74,10 +74,16 @@ def _clamped_trig(az: float, el: float) -> tuple[float, float, float, float]:
 
 def saturate(pitch_rate_rad_s: float, yaw_rate_rad_s: float, params: SAAParams) -> RateCommand:
     """Clip each rate to its limit (per axis, as an autopilot's rate loops would)."""
-    q_lim, r_lim = params.pitch_rate_limit_rad_s, params.yaw_rate_limit_rad_s
+    q, r, hit = saturated(pitch_rate_rad_s, yaw_rate_rad_s, params.pitch_rate_limit_rad_s,
+                          params.yaw_rate_limit_rad_s)
+    return RateCommand(q, r, saturated=hit)
+
+
+def saturated(pitch_rate_rad_s: float, yaw_rate_rad_s: float, q_lim: float, r_lim: float) -> tuple[float, float, bool]:
+    """``saturate`` as ``(pitch, yaw, saturated)``, without the record (the supervisor's per-frame form)."""
     q = float(min(max(pitch_rate_rad_s, -q_lim), q_lim))
     r = float(min(max(yaw_rate_rad_s, -r_lim), r_lim))
-    return RateCommand(q, r, saturated=(q != pitch_rate_rad_s or r != yaw_rate_rad_s))
+    return q, r, q != pitch_rate_rad_s or r != yaw_rate_rad_s
 
 
 def design_range_m(params: SAAParams, range_m: float | None = None) -> float:

@@ -123,15 +123,23 @@ class EnvelopeShape:
     @classmethod
     def _checked(cls, q0: float, q1: float, radius_rad: float, d0: float, d1: float, alpha_s: float,
                  ellipse_active: bool, speed_rad_s: float) -> EnvelopeShape:
-        """The shape from values ``DynamicEnvelope`` has already validated (no copies, no checks)."""
+        """The shape from values ``DynamicEnvelope`` has already validated (no copies, no checks). ``centre_rad``
+        and ``q_dot_rad_s`` are built on first use (``__getattr__``): the supervisor's frames never read them."""
         shape = object.__new__(cls)
-        centre, q_dot = np.array((q0, q1)), np.array((d0, d1))
-        centre.flags.writeable = q_dot.flags.writeable = False
         # the instance dict written at once (frozen: no __setattr__), as saa_core.types.frozen_record does
-        shape.__dict__.update(centre_rad=centre, radius_rad=radius_rad, q_dot_rad_s=q_dot, alpha_s=alpha_s,
-                              ellipse_active=ellipse_active)
+        shape.__dict__.update(radius_rad=radius_rad, alpha_s=alpha_s, ellipse_active=ellipse_active, _d0=d0, _d1=d1)
         shape._derive(q0, q1, d0, d1, speed_rad_s)
         return shape
+
+    def __getattr__(self, name: str):
+        # Only called for a missing attribute: the two arrays of a ``_checked`` shape, made once when first read.
+        d = self.__dict__
+        if name in ("centre_rad", "q_dot_rad_s") and "_d0" in d:
+            centre, q_dot = np.array((d["_q0"], d["_q1"])), np.array((d["_d0"], d["_d1"]))
+            centre.flags.writeable = q_dot.flags.writeable = False
+            d.update(centre_rad=centre, q_dot_rad_s=q_dot)
+            return d[name]
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     def _derive(self, q0: float, q1: float, d0: float, d1: float, speed_rad_s: float) -> None:
         # By angle rather than q_dot / |q_dot|, which is not a unit vector when |q_dot| is denormal.
@@ -201,6 +209,15 @@ class EnvelopeShape:
         if math.hypot(forward[0] - s, forward[1] - t) < math.hypot(rear[0] - s, rear[1] - t):
             return forward
         return rear
+
+    def nearest_and_contains_xy(self, x: float, y: float) -> tuple[float, float, bool]:
+        """``(*nearest_boundary_xy(x, y), contains_xy(x, y))`` with the local coordinates computed once."""
+        s, t = self._local(x, y)
+        r, a = self.radius_rad, self._a
+        inside = s * s + t * t <= r * r or (a > r and s >= 0.0 and (s / a) ** 2 + (t / r) ** 2 <= 1.0)
+        s, t = self._nearest_local(s, t)
+        c, sn = self._cos, self._sin
+        return self._q0 + c * s - sn * t, self._q1 + sn * s + c * t, inside
 
     def nearest_boundary_xy(self, x: float, y: float) -> tuple[float, float]:
         """``nearest_boundary_point`` of the point ``(x, y)``, floats in and out (not checked)."""

@@ -97,6 +97,7 @@ class BearingEstimator:
 
     def reset(self) -> None:
         self._x: np.ndarray | None = None  # [az, el, u_az, u_el]
+        self._xs: list[float] = []  # the same as Python floats (filterpy's inputs stay arrays)
         self._p: np.ndarray | None = None
         self._t_s = math.nan
         self.consecutive_misses = 0
@@ -115,6 +116,7 @@ class BearingEstimator:
 
     def _start(self, t_s: float, bearing: Bearing) -> None:
         self._x = np.array([bearing.azimuth_rad, bearing.elevation_rad, 0.0, 0.0])
+        self._xs = self._x.tolist()
         self._p = self._p0.copy()
         self._t_s = t_s
 
@@ -127,12 +129,13 @@ class BearingEstimator:
         return fbq
 
     def _predict(self, dt_s: float, q_rate: float, r_rate: float) -> None:
-        x = self._x
+        xs = self._xs
         f, b, q = self._matrices(dt_s)
-        u = l_w_times(*trig(float(x[0]), _clip_elevation(float(x[1]))), q_rate, r_rate)
-        x, self._p = kf_predict(x, self._p, F=f, Q=q, u=np.array(u), B=b)
-        x[0] = wrap_pi(float(x[0]))
-        self._x = x
+        u = l_w_times(*trig(xs[0], _clip_elevation(xs[1])), q_rate, r_rate)
+        x, self._p = kf_predict(self._x, self._p, F=f, Q=q, u=np.array(u), B=b)
+        xs = x.tolist()
+        x[0] = xs[0] = wrap_pi(xs[0])
+        self._x, self._xs = x, xs
 
     def step(
         self, t_s: float, bearing: Bearing | None, own: OwnState, range_m: float | None = None
@@ -145,11 +148,30 @@ class BearingEstimator:
         if not math.isfinite(t_s):
             raise ValueError(f"t_s must be finite, got {t_s!r}")
         d_m = self.params.d_min_m if range_m is None else design_range_m(self.params, range_m)
+        out = self.advance(t_s, bearing, own, d_m)
+        if out is None:
+            return None
+        az, el, qd0, qd1, de0, de1, updated = out
+        return frozen_record(BearingEstimate, {
+            "t_s": t_s,
+            "q": np.array((az, el)),
+            "q_dot": np.array((qd0, qd1)),
+            "de_dt": np.array((de0, de1)),
+            "updated": updated,
+            "consecutive_misses": self.consecutive_misses,
+            "n_dropped": self.n_dropped,
+            "n_gated": self.n_gated,
+        })
+
+    def advance(
+        self, t_s: float, bearing: Bearing | None, own: OwnState, d_m: float
+    ) -> tuple[float, float, float, float, float, float, bool] | None:
+        """``step`` on floats for a caller that has checked ``t_s`` (finite) and picked ``d_m``
+        (``controllers.design_range_m``): ``(az, el, q_dot_az, q_dot_el, de_dt_az, de_dt_el, updated)`` or None."""
         _, q_rate, r_rate = floats(own.body_rates_rad_s)
         u, v, w = floats(own.velocity_body_m_s)
         if not math.isfinite(q_rate + r_rate + u + v + w):  # a NaN or inf anywhere survives the sum
             raise ValueError("own.body_rates_rad_s and own.velocity_body_m_s must be finite")
-        motion = (q_rate, r_rate, u, v, w)
         valid = bearing is not None and self._valid(bearing)
         if bearing is not None and not valid:
             self.n_dropped += 1
@@ -157,7 +179,7 @@ class BearingEstimator:
             if not valid:
                 return None
             self._start(t_s, bearing)
-            return self._estimate(t_s, True, motion, d_m)
+            return self._estimate(True, q_rate, r_rate, u, v, w, d_m)
         dt = t_s - self._t_s
         if dt < 0.0:
             raise ValueError(f"t_s must not go backwards (last {self._t_s}, got {t_s})")
@@ -166,36 +188,27 @@ class BearingEstimator:
         self._t_s = t_s
         updated = False
         if valid:
-            x, p = self._x, self._p
-            x0, x1 = float(x[0]), float(x[1])
+            x0, x1 = self._xs[0], self._xs[1]
             y0 = wrap_pi(bearing.azimuth_rad - x0)
             y1 = bearing.elevation_rad - x1
             # Squared Mahalanobis distance with S = H P H^T + R, the 2x2 inverse written out.
-            r = self._r_var
-            s00, s01, s11 = float(p[0, 0]) + r, float(p[0, 1]), float(p[1, 1]) + r
+            p, r = self._p, self._r_var
+            s00, s01, s11 = p.item(0, 0) + r, p.item(0, 1), p.item(1, 1) + r
             d2 = (s11 * y0 * y0 - 2.0 * s01 * y0 * y1 + s00 * y1 * y1) / (s00 * s11 - s01 * s01)
             if d2 <= self.params.gate_chi2:
                 # Hand filterpy the wrapped measurement so its own residual z - Hx equals ours.
-                self._x, self._p = kf_update(x, p, np.array([x0 + y0, x1 + y1]), self._r, _H)
+                self._x, self._p = kf_update(self._x, p, np.array([x0 + y0, x1 + y1]), self._r, _H)
+                self._xs = self._x.tolist()
                 updated = True
             else:
                 self.n_gated += 1
         self.consecutive_misses = 0 if updated else self.consecutive_misses + 1
-        return self._estimate(t_s, updated, motion, d_m)
+        return self._estimate(updated, q_rate, r_rate, u, v, w, d_m)
 
-    def _estimate(self, t_s: float, updated: bool, motion: tuple[float, ...], d_m: float) -> BearingEstimate:
-        q_rate, r_rate, u, v, w = motion
-        az, el, u_az, u_el = self._x.tolist()
+    def _estimate(self, updated: bool, q_rate: float, r_rate: float, u: float, v: float, w: float,
+                  d_m: float) -> tuple[float, float, float, float, float, float, bool]:
+        az, el, u_az, u_el = self._xs
         ca, sa, ce, se = trig(az, _clip_elevation(el))
         w0, w1 = l_w_times(ca, sa, ce, se, q_rate, r_rate)
         v0, v1 = l_v_times(ca, sa, ce, se, u, v, w)
-        return frozen_record(BearingEstimate, {
-            "t_s": t_s,
-            "q": np.array((az, el)),
-            "q_dot": np.array((u_az + w0, u_el + w1)),
-            "de_dt": np.array((u_az - v0 / d_m, u_el - v1 / d_m)),
-            "updated": updated,
-            "consecutive_misses": self.consecutive_misses,
-            "n_dropped": self.n_dropped,
-            "n_gated": self.n_gated,
-        })
+        return az, el, u_az + w0, u_el + w1, u_az - v0 / d_m, u_el - v1 / d_m, updated

@@ -23,11 +23,14 @@ from __future__ import annotations
 
 import math
 
-from saa_core.controllers import RateCommand, return_bearing, returning_rates
+from saa_core.controllers import return_bearing, returning_rates
 from saa_core.supervisor import Command, Mode, Supervisor, validate_step_inputs
 from saa_core.types import Bearing, OwnState, replaced
 
 _TIME_SLACK_S = 1e-9
+# The held heading: zero body rates, flown in RETURN as a post-end manoeuvre (the same for every frame).
+_HOLD_FIELDS = dict(mode=Mode.RETURN, active=True, pitch_rate_rad_s=0.0, yaw_rate_rad_s=0.0, saturated=False,
+                    returning_after_loss=True)
 
 
 class EnvelopeReading(Supervisor):
@@ -63,18 +66,16 @@ class EnvelopeReading(Supervisor):
 
     def _after_end(self, cmd: Command, t_s: float, own: OwnState, waypoint_ned_m, range_m) -> Command:
         """The post-end manoeuvre on this frame, or ``cmd`` (inactive) once it is over."""
-        fields = {}
         if self.params.after_end == "hold":
             if t_s - self._t_end_s >= self.params.hold_s - _TIME_SLACK_S:
                 self._t_end_s = math.nan
                 return cmd
-            rates = RateCommand(0.0, 0.0, False)
-        else:  # "eq17"
-            waypoint = validate_step_inputs(t_s, waypoint_ned_m, range_m, self.params)
-            q_d, d_c = return_bearing(waypoint, own.position_ned_m, own.roll_rad, own.pitch_rad, own.yaw_rad)
-            rates = returning_rates(q_d, d_c, own.velocity_body_m_s, self.params)
-            fields["q_d"] = q_d
+            return replaced(cmd, **_HOLD_FIELDS)
+        # "eq17"
+        waypoint = validate_step_inputs(t_s, waypoint_ned_m, range_m, self.params)
+        q_d, d_c = return_bearing(waypoint, own.position_ned_m, own.roll_rad, own.pitch_rad, own.yaw_rad)
+        rates = returning_rates(q_d, d_c, own.velocity_body_m_s, self.params)
         return replaced(
             cmd, mode=Mode.RETURN, active=True, pitch_rate_rad_s=rates.pitch_rate_rad_s,
-            yaw_rate_rad_s=rates.yaw_rate_rad_s, saturated=rates.saturated, returning_after_loss=True, **fields,
+            yaw_rate_rad_s=rates.yaw_rate_rad_s, saturated=rates.saturated, returning_after_loss=True, q_d=q_d,
         )

@@ -31,8 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from saa_core.camera import PinholeCamera
-from saa_core.controllers import avoidance_omega, design_range_m, return_bearing_xyz, returning_omega, saturate
-from saa_core.envelope import DynamicEnvelope
+from saa_core.controllers import avoidance_omega, design_range_m, return_bearing_xyz, returning_omega, saturated
+from saa_core.envelope import DynamicEnvelope, EnvelopeShape
 from saa_core.estimator import BearingEstimate, BearingEstimator
 from saa_core.latency import AttitudeHistory
 from saa_core.params import SAAParams
@@ -43,6 +43,7 @@ _NAN2.flags.writeable = False
 # The radius is a running sum of eps0 steps; without this slack 0.1 + 25 * 0.01 = 0.35000000000000003 would count
 # as "r > r_th = 0.35" one frame early.
 _RADIUS_SLACK_RAD = 1e-9
+_IDLE_RATES = (0.0, 0.0, False)  # MONITOR: no rates flown
 
 
 class Mode(enum.Enum):
@@ -130,14 +131,27 @@ class IntruderTrack:
     ) -> tuple[BearingEstimate | None, bool]:
         """``(estimate, lost)``: ``estimate`` is None while there is no track; ``lost`` means the track just ended
         (call ``drop`` after building this frame's command)."""
-        if self._history is not None and (bearing is None or math.isfinite(bearing.t_s)):
-            bearing = self._history.to_now(bearing, own)
-        est = self.estimator.step(t_s, bearing, own, range_m)
+        est = self.estimator.step(t_s, self._to_now(bearing, own), own, range_m)
         if est is None:
             return None, False
         lost = est.consecutive_misses > self.params.max_missed_frames
         out_of_view = not est.updated and not self.camera.in_view(*est.q.tolist())
         return est, lost or out_of_view
+
+    def advance(self, t_s: float, bearing: Bearing | None, own: OwnState, d_m: float):
+        """``update`` on floats for a caller that has checked ``t_s`` and picked ``d_m``: ``(estimate, lost)`` with
+        the estimate as ``BearingEstimator.advance``'s tuple (or None)."""
+        out = self.estimator.advance(t_s, self._to_now(bearing, own), own, d_m)
+        if out is None:
+            return None, False
+        if self.estimator.consecutive_misses > self.params.max_missed_frames:
+            return out, True
+        return out, not out[6] and not self.camera.in_view(out[0], out[1])
+
+    def _to_now(self, bearing: Bearing | None, own: OwnState) -> Bearing | None:
+        if self._history is not None and (bearing is None or math.isfinite(bearing.t_s)):
+            return self._history.to_now(bearing, own)
+        return bearing
 
     def drop(self) -> None:
         self._dropped_before += self.estimator.n_dropped
@@ -162,17 +176,37 @@ class IntruderTrack:
             values.update(fields)
         return frozen_record(Command, values)
 
+    def tracked_command(self, t_s: float, mode: Mode, rates: tuple[float, float, bool], shape: EnvelopeShape,
+                        q: np.ndarray, q_dot: np.ndarray, q_n: np.ndarray, de_dt_hat: np.ndarray, q_d: np.ndarray,
+                        inside: bool) -> Command:
+        """The envelope's ``Command`` of a frame with a track, every field written at once: what ``command`` /
+        ``flying`` give with these fields (``rates`` = (pitch, yaw, saturated); active unless MONITOR; ``e`` is
+        ``q_n``, s* being the forward direction)."""
+        est = self.estimator
+        return frozen_record(Command, {
+            "t_s": t_s, "mode": mode, "active": mode is not Mode.MONITOR, "pitch_rate_rad_s": rates[0],
+            "yaw_rate_rad_s": rates[1], "saturated": rates[2], "radius_rad": shape.radius_rad,
+            "a_rad": shape.semi_major_rad, "b_rad": shape.semi_minor_rad, "ellipse_active": shape.ellipse_active,
+            "q": q, "q_dot": q_dot, "q_n": q_n, "e": q_n, "de_dt_hat": de_dt_hat, "q_d": q_d,
+            "forward_in_envelope": inside, "consecutive_misses": est.consecutive_misses,
+            "n_dropped": self._dropped_before + est.n_dropped, "n_gated": self._gated_before + est.n_gated,
+            "returning_after_loss": False, "tau_s": math.nan, "miss_sizes": math.nan,
+        })
+
 
 def validate_step_inputs(
     t_s: float, waypoint_ned_m, range_m: float | None, params: SAAParams
 ) -> tuple[float, float, float]:
     """The checks every ``step`` makes before touching its state; returns the waypoint as three floats."""
+    return _checked_inputs(t_s, waypoint_ned_m, range_m, params)[0]
+
+
+def _checked_inputs(t_s: float, waypoint_ned_m, range_m: float | None, params: SAAParams):
+    """``validate_step_inputs`` and the range the laws assume (``controllers.design_range_m``)."""
     if not math.isfinite(t_s):
         raise ValueError(f"t_s must be finite, got {t_s!r}")
     waypoint = _finite_vector("waypoint_ned_m", waypoint_ned_m, 3)
-    if range_m is not None:
-        design_range_m(params, range_m)
-    return waypoint
+    return waypoint, params.d_min_m if range_m is None else design_range_m(params, range_m)
 
 
 class Supervisor:
@@ -202,28 +236,29 @@ class Supervisor:
         ``range_m``: the true intruder range (m), a stress-test oracle. Given, it replaces ``d_min`` in the
         avoidance law's C_v (eq. 9) and in the estimator's de/dt; ``None`` (default) is the paper's method.
         """
-        waypoint = validate_step_inputs(t_s, waypoint_ned_m, range_m, self.params)
+        p = self.params
+        waypoint, d_m = _checked_inputs(t_s, waypoint_ned_m, range_m, p)
         if self._mode is Mode.DONE:
             self._mode = Mode.IDLE
-        est, lost = self._track.update(t_s, bearing, own, range_m)
-        if est is None:
+        out, lost = self._track.advance(t_s, bearing, own, d_m)
+        if out is None:
             self._mode = Mode.IDLE
             return self._command(t_s, Mode.IDLE)
+        q0, q1, d0, d1, h0, h1, _ = out
+        q, q_dot = np.array((q0, q1)), np.array((d0, d1))
         if lost:
-            cmd = self._command(t_s, Mode.DONE, q=est.q, q_dot=est.q_dot, consecutive_misses=est.consecutive_misses)
+            cmd = self._command(t_s, Mode.DONE, q=q, q_dot=q_dot)
             self._drop_track()
             self._mode = Mode.DONE
             return cmd
 
-        q0, q1 = est.q.tolist()
-        d0, d1 = est.q_dot.tolist()
         shape = self._envelope.update_xy(q0, q1, d0, d1)
-        n0, n1 = shape.nearest_boundary_xy(0.0, 0.0)  # q_n; e = q_n - s*, s* = the forward direction [0, 0]
-        inside = shape.contains_xy(0.0, 0.0)
+        # q_n (e = q_n - s*, s* = the forward direction [0, 0]) and whether s* is inside L
+        n0, n1, inside = shape.nearest_and_contains_xy(0.0, 0.0)
         depth = math.hypot(n0, n1)
-        tol = self.params.return_tolerance_rad
+        tol = p.return_tolerance_rad
         mode = Mode.MONITOR if self._mode is Mode.IDLE else self._mode
-        if mode is Mode.MONITOR and inside and shape.radius_rad > self.params.r_th_rad + _RADIUS_SLACK_RAD:
+        if mode is Mode.MONITOR and inside and shape.radius_rad > p.r_th_rad + _RADIUS_SLACK_RAD:
             mode = Mode.AVOID
         elif mode is Mode.AVOID and (not inside or depth <= tol):
             mode = Mode.RETURN
@@ -231,32 +266,22 @@ class Supervisor:
             mode = Mode.AVOID
         self._mode = mode
 
-        p = self.params
-        h0, h1 = est.de_dt.tolist()
         if p.compensate_envelope_growth:
             h0 += (n0 - q0) * p.eps0_rad * p.saa_rate_hz / shape.radius_rad
             h1 += (n1 - q1) * p.eps0_rad * p.saa_rate_hz / shape.radius_rad
-        telemetry = dict(
-            radius_rad=shape.radius_rad,
-            a_rad=shape.semi_major_rad,
-            b_rad=shape.semi_minor_rad,
-            ellipse_active=shape.ellipse_active,
-            q=est.q,
-            q_dot=est.q_dot,
-            q_n=np.array((n0, n1)),
-            e=np.array((n0, n1)),
-            de_dt_hat=np.array((h0, h1)),
-            forward_in_envelope=inside,
-        )
+        q_n, de_dt_hat, q_d = np.array((n0, n1)), np.array((h0, h1)), _NAN2
         if mode is Mode.MONITOR:
-            return self._command(t_s, mode, **telemetry)
-        u, v, w = np.asarray(own.velocity_body_m_s, dtype=float).tolist()  # finite: the estimator checked
-        if mode is Mode.AVOID:
-            omega = avoidance_omega(n0, n1, h0, h1, u, v, w, p.lambda1_1_s, design_range_m(p, range_m))
+            rates = _IDLE_RATES
         else:
-            position = _finite_vector("own.position_ned_m", own.position_ned_m, 3)
-            attitude = _finite_vector("own attitude (roll, pitch, yaw)", (own.roll_rad, own.pitch_rad, own.yaw_rad), 3)
-            az, el, d_c = return_bearing_xyz(waypoint, position, *attitude)
-            omega = returning_omega(az, el, d_c, u, v, w, p.lambda2_1_s)
-            telemetry["q_d"] = np.array((az, el))
-        return self._track.flying(t_s, mode, saturate(*omega, p), **telemetry)
+            u, v, w = floats(own.velocity_body_m_s)  # finite: the estimator checked
+            if mode is Mode.AVOID:
+                omega = avoidance_omega(n0, n1, h0, h1, u, v, w, p.lambda1_1_s, d_m)
+            else:
+                position = _finite_vector("own.position_ned_m", own.position_ned_m, 3)
+                attitude = _finite_vector("own attitude (roll, pitch, yaw)",
+                                          (own.roll_rad, own.pitch_rad, own.yaw_rad), 3)
+                az, el, d_c = return_bearing_xyz(waypoint, position, *attitude)
+                omega = returning_omega(az, el, d_c, u, v, w, p.lambda2_1_s)
+                q_d = np.array((az, el))
+            rates = saturated(*omega, p.pitch_rate_limit_rad_s, p.yaw_rate_limit_rad_s)
+        return self._track.tracked_command(t_s, mode, rates, shape, q, q_dot, q_n, de_dt_hat, q_d, inside)

@@ -180,13 +180,13 @@ class _Onboard:
         self.logic = make_logic(scenario, self.view if self.view is not None else camera, logic_options)
         self.range_oracle = scenario.range_oracle
         self.dt_s = dt_s
-        self.rolls: list[float] = []  # host roll at every frame: a late detection is de-rotated with its capture roll
+        self.rolls: list[float] = []  # de-rotation: the host roll per frame, a late detection takes its capture roll
 
     def step(self, k: int, t: float, hs, ist, bearing, waypoint: np.ndarray):
         """One SAA update at frame ``k``: ``(command, bearing handed to the logic, range handed to it or None)``."""
-        self.rolls.append(hs.roll_rad)
         own = hs.own_state()
         if self.derotate is not None:
+            self.rolls.append(hs.roll_rad)
             self.view.roll_rad = hs.roll_rad
             if bearing is not None and math.isfinite(bearing.azimuth_rad + bearing.elevation_rad):
                 k_capture = min(k, max(0, round(bearing.t_s / self.dt_s)))
