@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import itertools
 import math
 import time
 from dataclasses import dataclass, field
@@ -283,6 +284,23 @@ _SIGNALS: dict[str, tuple[tuple[int, ...], type, object]] = {
 _NAN2 = (_NAN, _NAN)
 
 
+def column(rows: list, shape: tuple[int, ...], dtype: type) -> np.ndarray:
+    """``np.array(rows, dtype=dtype).reshape(len(rows), *shape)``, the same values, built several times faster for
+    vector rows: arrays joined by ``np.concatenate``, tuples flattened through ``np.fromiter`` (numpy's discovery
+    of nested sequences costs ~0.15 us a row). Rows that do not add up to the shape take ``np.array``'s path and
+    its error."""
+    n = len(rows)
+    if not shape or not n:
+        return np.array(rows, dtype=dtype).reshape(n, *shape)
+    if type(rows[0]) is np.ndarray:
+        flat = np.concatenate(rows, dtype=dtype)
+    else:
+        flat = np.fromiter(itertools.chain.from_iterable(rows), dtype=dtype)
+    if flat.size != n * math.prod(shape):
+        return np.array(rows, dtype=dtype).reshape(n, *shape)
+    return flat.reshape(n, *shape)
+
+
 class _MetricsRecorder:
     """One row per frame appended to plain lists (cheaper than writing rows of preallocated arrays), turned into
     arrays at the end (an encounter may stop early). This one logs only what the metrics read (a Monte Carlo run);
@@ -297,31 +315,34 @@ class _MetricsRecorder:
         self.rows: dict[str, list] = {name: [] for name in self.SIGNALS}
         self.mode: list[str] = []
         self.surfaces: dict[str, list[float]] = {}
+        # the bound appends of the metrics' signals, in _MetricsRecorder.SIGNALS's order (add unpacks them)
+        self._appends = tuple(self.rows[name].append for name in _MetricsRecorder.SIGNALS)
 
     def add(self, k, t, hs, ist, det, cmd, flown, host) -> None:
         """The signals ``compute_metrics`` reads (and the mode sequence)."""
-        r = self.rows
-        r["t_s"].append(t)
-        r["host_position_ned_m"].append(hs.position_ned_m)
-        r["intruder_position_ned_m"].append(ist.position_ned_m)
-        r["host_euler_rad"].append((hs.roll_rad, hs.pitch_rad, hs.yaw_rad))
-        r["host_rates_rad_s"].append(hs.body_rates_rad_s)
-        r["host_airspeed_m_s"].append(hs.airspeed_m_s)
-        r["host_beta_rad"].append(hs.beta_rad)
+        (t_s, host_position, intruder_position, host_euler, host_rates, host_airspeed, host_beta, detection_px,
+         detection_false, command, saa_active, saa_after_loss) = self._appends
+        t_s(t)
+        host_position(hs.position_ned_m)
+        intruder_position(ist.position_ned_m)
+        host_euler((hs.roll_rad, hs.pitch_rad, hs.yaw_rad))
+        host_rates(hs.body_rates_rad_s)
+        host_airspeed(hs.airspeed_m_s)
+        host_beta(hs.beta_rad)
         if det is not None:  # first_detection_s
-            r["detection_px"].append((det.u_px, det.v_px))
-            r["detection_false"].append(det.is_false_alarm)
+            detection_px((det.u_px, det.v_px))
+            detection_false(det.is_false_alarm)
         else:
-            r["detection_px"].append(_NAN2)
-            r["detection_false"].append(False)
-        r["command_rad_s"].append(flown)
+            detection_px(_NAN2)
+            detection_false(False)
+        command(flown)
         if cmd is not None:
-            r["saa_active"].append(cmd.active)
-            r["saa_after_loss"].append(cmd.returning_after_loss)
+            saa_active(cmd.active)
+            saa_after_loss(cmd.returning_after_loss)
             self.mode.append(cmd.mode.name)
         else:
-            r["saa_active"].append(False)
-            r["saa_after_loss"].append(False)
+            saa_active(False)
+            saa_after_loss(False)
             self.mode.append("OFF")
         self.n = k + 1
 
@@ -334,8 +355,7 @@ class _MetricsRecorder:
         arrays = {}
         for name, (shape, dtype, fill) in _SIGNALS.items():
             rows = self.rows.get(name)
-            arrays[name] = (np.full((n, *shape), fill, dtype=dtype) if rows is None
-                            else np.array(rows[:n], dtype=dtype).reshape(n, *shape))
+            arrays[name] = np.full((n, *shape), fill, dtype=dtype) if rows is None else column(rows[:n], shape, dtype)
         return EncounterLog(
             **arrays, mode=self.mode[:n],
             wind_ned_m_s=np.zeros(3) if wind_ned_m_s is None else np.asarray(wind_ned_m_s, dtype=float),

@@ -76,6 +76,10 @@ def cylinder_violated(rel_position_m: np.ndarray, horizontal_m: float, vertical_
     fast pass between two samples is not missed.
     """
     p = np.asarray(rel_position_m, dtype=float)
+    if _inside(p, horizontal_m, vertical_m) and np.isfinite(p).all():
+        # A sample inside is a point of the re-sampling below too (the start of its interval, which can reach the
+        # cylinder, plus zero times the finite step; or the last sample): the same answer without re-sampling.
+        return True
     if p.shape[0] > 1:
         frac = np.linspace(0.0, 1.0, 21)[:-1]
         start, step = p[:-1], np.diff(p, axis=0)
@@ -88,15 +92,18 @@ def cylinder_violated(rel_position_m: np.ndarray, horizontal_m: float, vertical_
         start, step = start[near], step[near]
         p = (start[:, None, :] + frac[None, :, None] * step[:, None, :]).reshape(-1, 3)
         p = np.vstack([p, np.asarray(rel_position_m, dtype=float)[-1:]])
-    horiz = np.hypot(p[:, 0], p[:, 1])
-    vert = np.abs(p[:, 2])
-    return bool(np.any((horiz < horizontal_m) & (vert < vertical_m)))
+    return _inside(p, horizontal_m, vertical_m)
+
+
+def _inside(p: np.ndarray, horizontal_m: float, vertical_m: float) -> bool:
+    """Whether any of the points ``p`` (N, 3) lies inside the cylinder."""
+    return bool(np.any((np.hypot(p[:, 0], p[:, 1]) < horizontal_m) & (np.abs(p[:, 2]) < vertical_m)))
 
 
 def avoidance_intervals(t_s: np.ndarray, active: np.ndarray) -> list[tuple[float, float]]:
     """[start, stop) intervals during which the SAA flew its own commands (AVOID or RETURN)."""
-    t = np.asarray(t_s, dtype=float)
-    a = np.asarray(active, dtype=bool)
+    t = np.asarray(t_s, dtype=float).tolist()  # Python floats and bools: the same values, indexed cheaply
+    a = np.asarray(active, dtype=bool).tolist()
     intervals = []
     start = None
     for k in range(len(t)):
@@ -114,7 +121,7 @@ def count_mode_switches(modes: list[str]) -> int:
     """Number of direct changes between AVOID and RETURN from one frame to the next (Remark 4's switching),
     counted both ways; the end of one envelope and the start of the next is not a switch."""
     pairs = {("AVOID", "RETURN"), ("RETURN", "AVOID")}
-    return sum(1 for a, b in zip(modes, modes[1:], strict=False) if (a, b) in pairs)
+    return sum(map(pairs.__contains__, zip(modes, modes[1:], strict=False)))
 
 
 def path_deviation_m(position_ned_m: np.ndarray, path_origin_ned_m: np.ndarray, path_dir_ned: np.ndarray) -> np.ndarray:

@@ -29,7 +29,6 @@ from pathlib import Path
 import jsbsim
 import numpy as np
 
-from saa_core.types import frozen_record
 from study.errors import AircraftDiverged, SAAStudyError
 from study.world import properties as P
 from study.world.aircraft_registry import JSBSIM_MODELS, PROJECT_AIRCRAFT_DIR, check_aircraft, model_xml
@@ -40,6 +39,7 @@ from study.world.line_guidance import GUIDANCE_STEPS, LineGuidance, has_line_gui
 from study.world.state import AircraftState
 from study.world.vehicle import AircraftInit
 
+_new_record = object.__new__  # saa_core.types.frozen_record's first half, for the states
 BUNDLED_MODELS = JSBSIM_MODELS  # the only things taken from JSBSim's package
 HOLD_RATE_HZ = 10.0  # outer-loop (line hold) rate, the SAA command rate
 
@@ -418,7 +418,7 @@ class JSBSimAircraft:
                 run()
             self._steps += n_steps
             sample = self._read_sample()
-            self._check(sample)
+            self._check_sample(sample)
             done = n_steps
         else:
             sample = None  # the latest 10 Hz sample, if taken after the last step
@@ -441,7 +441,7 @@ class JSBSimAircraft:
             sample = None
             if self._steps % self._check_steps == 0 or done == n_steps:
                 sample = self._read_sample()
-                self._check(sample)
+                self._check_sample(sample)
         if inc is self._run:
             self._run_n += 1
         else:  # the frame duration changed: the run so far goes into the base (kept an int 0 until then)
@@ -455,11 +455,17 @@ class JSBSimAircraft:
         return self._state_from(self._read_sample())
 
     def _state_from(self, sample: list[float]) -> AircraftState:
-        t, ex, ey, ez = sample[:4]
-        n, e, d = self.frame.ned_tuple_from_ecef(ex, ey, ez)
-        vec = np.array((n, e, d, *sample[4:10], *sample[13:16]))  # one array, four views: cheaper than four
-        return frozen_record(AircraftState, {
-            "t_s": t - self._t0_s,
+        # LocalFrame.ned_tuple_from_ecef inlined (the same operations in the same order), the sample indexed
+        # directly and the record built as frozen_record does: the per-frame path, twice a frame
+        frame = self.frame
+        dx, dy, dz = sample[1] - frame._x0, sample[2] - frame._y0, sample[3] - frame._z0
+        (a, b, c), (d, e, f), (g, h, i) = frame._rows
+        vec = np.array((a * dx + b * dy + c * dz, d * dx + e * dy + f * dz, g * dx + h * dy + i * dz,
+                        sample[4], sample[5], sample[6], sample[7], sample[8], sample[9],
+                        sample[13], sample[14], sample[15]))  # one array, four views: cheaper than four arrays
+        state = _new_record(AircraftState)
+        state.__dict__.update({
+            "t_s": sample[0] - self._t0_s,
             "position_ned_m": vec[0:3],
             "velocity_ned_m_s": vec[3:6],
             "velocity_body_m_s": vec[6:9],
@@ -471,12 +477,27 @@ class JSBSimAircraft:
             "alpha_rad": sample[17],
             "beta_rad": sample[18],
         })
+        return state
 
     # --- internals ---
     def _require_autopilot(self) -> RateAutopilot:
         if self.autopilot is None:
             raise SAAStudyError(f"model {self.model!r} has no rate autopilot; it can only hold a line (hold_line)")
         return self.autopilot
+
+    def _check_sample(self, sample: list[float]) -> None:
+        """``_check(sample)``, the common case settled here: every value finite, above the ground, rates within
+        their limits and alpha not beyond stall (the state ``_check`` leaves then: stall time 0). Any other sample
+        goes to ``_check``, which raises or counts the stall time."""
+        lim = self.limits
+        p, q, r, _, alpha, _, agl = sample[13:]
+        if (math.isfinite(sum(sample)) and agl >= lim.min_agl_m and abs(p) <= lim.max_roll_rate_rad_s
+                and abs(q) <= lim.max_pitch_yaw_rate_rad_s and abs(r) <= lim.max_pitch_yaw_rate_rad_s
+                and abs(alpha) <= lim.alpha_stall_rad and lim.stall_hold_s > 0.0):
+            self._last_check_s = self._steps / self.rate_hz
+            self._stall_s = 0.0
+            return
+        self._check(sample)
 
     def _check(self, sample: list[float]) -> None:
         """Raise ``AircraftDiverged`` for NaN, ground contact, sustained stall or runaway rates."""

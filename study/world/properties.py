@@ -211,5 +211,18 @@ class PropertyIO:
 
     def reader(self, props: tuple[Prop, ...]):
         """A function returning the SI values of ``props`` as a list (the hot path: one call per sample)."""
-        getters = tuple((self._nodes[p].get_double_value, p.to_si) for p in props)
-        return lambda: [get() * k for get, k in getters]
+        return make_reader([self._nodes[p].get_double_value for p in props], [p.to_si for p in props])
+
+
+def make_reader(getters, factors):
+    """``lambda: [get() * k for get, k in zip(getters, factors)]`` as one generated list display over closure
+    variables, without the factor where it is 1.0 (``x * 1.0`` is ``x``, NaN and -0.0 included): about half the
+    cost of the comprehension, which pays a loop and a tuple unpacking per property."""
+    n = len(getters)
+    if len(factors) != n:
+        raise ValueError(f"{n} getters but {len(factors)} unit factors")
+    terms = ", ".join(f"g{i}()" if factors[i] == 1.0 else f"g{i}() * k{i}" for i in range(n))
+    params = ", ".join([f"g{i}" for i in range(n)] + [f"k{i}" for i in range(n)])
+    namespace: dict = {}
+    exec(f"def bind({params}):\n    return lambda: [{terms}]\n", namespace)  # the names are our own
+    return namespace["bind"](*getters, *(float(k) for k in factors))

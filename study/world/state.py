@@ -6,9 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from saa_core.types import OwnState, field_names, frozen_record
-
-_OWN_FIELDS = tuple(sorted(field_names(OwnState)))
+from saa_core.types import OwnState, frozen_record
 
 
 @dataclass(frozen=True)
@@ -31,6 +29,11 @@ class AircraftState:
         return -float(self.position_ned_m[2])
 
     def own_state(self) -> OwnState:
-        """The subset the onboard algorithm sees (a perfect navigation system)."""
+        """The subset the onboard algorithm sees (a perfect navigation system); every frame, so the record's dict
+        is written out (every field of ``OwnState``, test)."""
         d = self.__dict__
-        return frozen_record(OwnState, {name: d[name] for name in _OWN_FIELDS})
+        return frozen_record(OwnState, {
+            "t_s": d["t_s"], "position_ned_m": d["position_ned_m"], "velocity_body_m_s": d["velocity_body_m_s"],
+            "roll_rad": d["roll_rad"], "pitch_rad": d["pitch_rad"], "yaw_rad": d["yaw_rad"],
+            "body_rates_rad_s": d["body_rates_rad_s"],
+        })

@@ -1,0 +1,199 @@
+"""The world's per-frame fast forms (docs/speed.md, step 14) against the code they replace, bit for bit."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from saa_core.types import OwnState, field_names
+from study.encounter.engine import column
+from study.encounter.metrics import avoidance_intervals, count_mode_switches, cylinder_violated
+from study.errors import AircraftDiverged
+from study.units import FT_M
+from study.world.aircraft import DivergenceLimits, JSBSimAircraft
+from study.world.geodesy import GeodeticOrigin, LocalFrame
+from study.world.properties import make_reader
+from study.world.state import AircraftState
+
+_SPECIALS = (math.nan, math.inf, -math.inf, -0.0, 0.0, 5e-324, 1e308)
+
+
+def _same(a, b) -> bool:
+    """Bit-identical values: floats by their hex form (NaN too), arrays by dtype, shape and bytes."""
+    if isinstance(a, np.ndarray):
+        return type(b) is np.ndarray and a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
+    if isinstance(a, float):
+        return type(b) is float and (a.hex() == b.hex() or (math.isnan(a) and math.isnan(b)))
+    return type(a) is type(b) and a == b
+
+
+def test_generated_reader_equals_the_comprehension_it_replaces():
+    rng = np.random.default_rng(11)
+    for n in (0, 1, 4, 20, 33):
+        for _ in range(50):
+            values = [float(x) for x in rng.normal(0.0, 10.0 ** rng.integers(-3, 8), n)]
+            for i in rng.integers(0, max(n, 1), n // 4):
+                values[i] = _SPECIALS[rng.integers(len(_SPECIALS))]
+            factors = [float(rng.choice([1.0, FT_M, 0.5144444, -2.0, 1e-300])) for _ in range(n)]
+            getters = [(lambda v=v: v) for v in values]
+            want = [get() * k for get, k in zip(getters, factors, strict=True)]
+            got = make_reader(getters, factors)()
+            assert len(got) == n and all(_same(a, b) for a, b in zip(want, got, strict=True))
+    with pytest.raises(ValueError, match="unit factors"):
+        make_reader([lambda: 1.0], [])
+
+
+def _bare_aircraft(limits: DivergenceLimits) -> JSBSimAircraft:
+    """The attributes ``_check`` and ``_state_from`` read, without a JSBSim model."""
+    ac = object.__new__(JSBSimAircraft)
+    ac.name, ac.rate_hz, ac.limits = "host", 120.0, limits
+    ac._steps, ac._last_check_s, ac._stall_s, ac._t0_s = 0, 0.0, 0.0, 0.25
+    ac.frame = LocalFrame(GeodeticOrigin())
+    return ac
+
+
+def _outcome(check, sample):
+    try:
+        check(sample)
+    except AircraftDiverged as exc:
+        return type(exc), str(exc), exc.t_s
+    return None
+
+
+@pytest.mark.parametrize("limits", [DivergenceLimits(), DivergenceLimits(stall_hold_s=0.0),
+                                    DivergenceLimits(min_agl_m=math.nan, alpha_stall_rad=0.05)])
+def test_fast_divergence_check_equals_the_full_check(limits):
+    rng = np.random.default_rng(5)
+    a, b = _bare_aircraft(limits), _bare_aircraft(limits)
+    raised = stalled = 0
+    for _ in range(6000):
+        sample = [float(x) for x in rng.normal(0.0, 1.0, 20)]
+        sample[13] = float(rng.normal(0.0, 2.5))  # p, q, r near their limits
+        sample[14], sample[15] = (float(x) for x in rng.normal(0.0, 1.5, 2))
+        sample[17] = float(rng.normal(0.2, 0.15))  # alpha near stall
+        sample[19] = float(rng.uniform(0.0, 200.0))  # AGL
+        if rng.random() < 0.02:
+            sample[rng.integers(20)] = _SPECIALS[rng.integers(3)]
+        a._steps = b._steps = a._steps + int(rng.choice([12, 6, 1]))
+        want, got = _outcome(a._check, sample), _outcome(b._check_sample, sample)
+        assert want == got
+        assert (a._stall_s.hex(), a._last_check_s.hex()) == (b._stall_s.hex(), b._last_check_s.hex())
+        raised += want is not None
+        stalled += a._stall_s > 0.0
+        if want is not None:  # a diverged flight ends: start a fresh one
+            a._stall_s = b._stall_s = 0.0
+    assert raised > 100 and (stalled > 100 or limits.stall_hold_s == 0.0)  # both branches ran
+
+
+def _state_reference(ac: JSBSimAircraft, sample: list[float]) -> AircraftState:
+    """``_state_from`` before step 14: the frame's own conversion and the dataclass constructor."""
+    t, ex, ey, ez = sample[:4]
+    n, e, d = ac.frame.ned_tuple_from_ecef(ex, ey, ez)
+    return AircraftState(
+        t_s=t - ac._t0_s, position_ned_m=np.array((n, e, d)), velocity_ned_m_s=np.array(sample[4:7]),
+        velocity_body_m_s=np.array(sample[7:10]), roll_rad=sample[10], pitch_rad=sample[11], yaw_rad=sample[12],
+        body_rates_rad_s=np.array(sample[13:16]), airspeed_m_s=sample[16], alpha_rad=sample[17], beta_rad=sample[18],
+    )
+
+
+def test_lean_state_equals_the_constructed_state():
+    rng = np.random.default_rng(8)
+    ac = _bare_aircraft(DivergenceLimits())
+    x0, y0, z0 = ac.frame._x0, ac.frame._y0, ac.frame._z0
+    for _ in range(3000):
+        sample = [float(x) for x in rng.normal(0.0, 30.0, 20)]
+        sample[0] = float(rng.uniform(0.0, 100.0))
+        sample[1:4] = (float(c) for c in np.array([x0, y0, z0]) + rng.normal(0.0, 5000.0, 3))
+        got, want = ac._state_from(sample), _state_reference(ac, sample)
+        assert type(got) is AircraftState and got.__dict__.keys() == want.__dict__.keys()
+        assert all(_same(want.__dict__[k], got.__dict__[k]) for k in want.__dict__)
+        assert got.position_ned_m.flags.writeable and got.position_ned_m.shape == (3,)
+
+
+def test_own_state_copies_every_field_of_own_state():
+    rng = np.random.default_rng(2)
+    st = AircraftState(0.5, *(rng.normal(size=3) for _ in range(3)), 0.1, 0.2, 0.3, rng.normal(size=3), 20.0, 0.05,
+                       0.01)
+    own = st.own_state()
+    assert type(own) is OwnState and set(own.__dict__) == field_names(OwnState)
+    assert own == OwnState(**{name: getattr(st, name) for name in field_names(OwnState)})
+
+
+def test_log_columns_equal_numpy_array_of_the_rows():
+    rng = np.random.default_rng(4)
+    cases = [
+        ([rng.normal(size=3) for _ in range(501)], (3,), float),
+        ([tuple(rng.normal(size=2).tolist()) for _ in range(77)], (2,), float),
+        ([(math.nan, math.nan) if k % 3 else np.array([1.0, -0.0]) for k in range(50)], (2,), float),
+        ([np.array([k, k + 1]) for k in range(9)], (2,), float),  # integer arrays, cast as np.array does
+        ([float(x) for x in rng.normal(size=40)], (), float),
+        ([bool(x) for x in rng.integers(0, 2, 40)], (), bool),
+        ([], (3,), float),
+        ([], (), bool),
+    ]
+    for rows, shape, dtype in cases:
+        want = np.array(rows, dtype=dtype).reshape(len(rows), *shape)
+        assert _same(want, column(rows, shape, dtype))
+    for ragged in ([(1.0, 2.0), (3.0,)], [np.ones(3), np.ones(2)]):
+        with pytest.raises(ValueError):
+            column(ragged, (2,), float)
+
+
+def _intervals_reference(t, active):
+    intervals, start = [], None
+    for k in range(len(t)):
+        if active[k] and start is None:
+            start = t[k]
+        elif not active[k] and start is not None:
+            intervals.append((float(start), float(t[k])))
+            start = None
+    if start is not None:
+        intervals.append((float(start), float(t[-1])))
+    return intervals
+
+
+def test_avoidance_intervals_and_switch_count_equal_the_element_loops():
+    rng = np.random.default_rng(6)
+    pairs = {("AVOID", "RETURN"), ("RETURN", "AVOID")}
+    for n in (0, 1, 2, 50, 501):
+        for _ in range(40):
+            t = np.cumsum(rng.uniform(0.05, 0.15, n))
+            active = rng.random(n) < rng.uniform(0.0, 1.0)
+            assert avoidance_intervals(t, active) == _intervals_reference(t, active)
+            modes = list(rng.choice(["MONITOR", "AVOID", "RETURN", "DONE"], n))
+            want = sum(1 for a, b in itertools.pairwise(modes) if (a, b) in pairs)
+            got = count_mode_switches(modes)
+            assert type(got) is int and got == want
+
+
+def _violated_reference(rel, horizontal_m, vertical_m):
+    """cylinder_violated before step 14: the near intervals re-sampled, without the look at the samples first."""
+    p = rel
+    if p.shape[0] > 1:
+        frac = np.linspace(0.0, 1.0, 21)[:-1]
+        start, step = p[:-1], np.diff(p, axis=0)
+        near = ((np.hypot(start[:, 0], start[:, 1]) - np.hypot(step[:, 0], step[:, 1]) < horizontal_m + 1e-3)
+                & (np.abs(start[:, 2]) - np.abs(step[:, 2]) < vertical_m + 1e-3))
+        start, step = start[near], step[near]
+        p = np.vstack([(start[:, None, :] + frac[None, :, None] * step[:, None, :]).reshape(-1, 3), rel[-1:]])
+    return bool(np.any((np.hypot(p[:, 0], p[:, 1]) < horizontal_m) & (np.abs(p[:, 2]) < vertical_m)))
+
+
+def test_cylinder_check_looking_at_the_samples_first_gives_the_same_answer():
+    rng = np.random.default_rng(9)
+    inside = 0
+    for _ in range(1500):
+        n = int(rng.integers(1, 80))
+        rel = np.cumsum(rng.normal(0.0, rng.uniform(1.0, 60.0), (n, 3)), axis=0) + rng.normal(0.0, 150.0, 3)
+        if rng.random() < 0.05:
+            rel[rng.integers(n), rng.integers(3)] = _SPECIALS[rng.integers(3)]
+        h_m, v_m = float(rng.uniform(20.0, 300.0)), float(rng.uniform(5.0, 80.0))
+        with np.errstate(invalid="ignore"):  # the non-finite tracks
+            got = cylinder_violated(rel, h_m, v_m)
+            assert got == _violated_reference(rel, h_m, v_m)
+        inside += got
+    assert 200 < inside < 1300  # both answers occur
+
