@@ -196,8 +196,9 @@ class BearingEstimator:
             s00, s01, s11 = p.item(0, 0) + r, p.item(0, 1), p.item(1, 1) + r
             d2 = (s11 * y0 * y0 - 2.0 * s01 * y0 * y1 + s00 * y1 * y1) / (s00 * s11 - s01 * s01)
             if d2 <= self.params.gate_chi2:
-                # Hand filterpy the wrapped measurement so its own residual z - Hx equals ours.
-                self._x, self._p = kf_update(self._x, p, np.array([x0 + y0, x1 + y1]), self._r, _H)
+                # Hand filterpy the wrapped measurement so its own residual z - Hx equals ours; as a column, the
+                # shape its reshape_z turns z into (a (2,) z is made 2-D and transposed first: the same numbers).
+                self._x, self._p = kf_update(self._x, p, np.array([[x0 + y0], [x1 + y1]]), self._r, _H)
                 self._xs = self._x.tolist()
                 updated = True
             else:

@@ -141,7 +141,9 @@ class IntruderTrack:
     def advance(self, t_s: float, bearing: Bearing | None, own: OwnState, d_m: float):
         """``update`` on floats for a caller that has checked ``t_s`` and picked ``d_m``: ``(estimate, lost)`` with
         the estimate as ``BearingEstimator.advance``'s tuple (or None)."""
-        out = self.estimator.advance(t_s, self._to_now(bearing, own), own, d_m)
+        if self._history is not None and (bearing is None or math.isfinite(bearing.t_s)):  # _to_now, inlined
+            bearing = self._history.to_now(bearing, own)
+        out = self.estimator.advance(t_s, bearing, own, d_m)
         if out is None:
             return None, False
         if self.estimator.consecutive_misses > self.params.max_missed_frames:
@@ -243,11 +245,11 @@ class Supervisor:
         out, lost = self._track.advance(t_s, bearing, own, d_m)
         if out is None:
             self._mode = Mode.IDLE
-            return self._command(t_s, Mode.IDLE)
+            return self._track.command(t_s, Mode.IDLE)
         q0, q1, d0, d1, h0, h1, _ = out
         q, q_dot = np.array((q0, q1)), np.array((d0, d1))
         if lost:
-            cmd = self._command(t_s, Mode.DONE, q=q, q_dot=q_dot)
+            cmd = self._track.command(t_s, Mode.DONE, q=q, q_dot=q_dot)
             self._drop_track()
             self._mode = Mode.DONE
             return cmd

@@ -195,7 +195,7 @@ class _Onboard:
                 bearing = self.derotate(bearing, at_capture)[0]
             own = self.derotate(None, own)[1]
         range_m = float(np.linalg.norm(ist.position_ned_m - hs.position_ned_m)) if self.range_oracle else None
-        return self.logic.step(t, bearing, own, waypoint, range_m=range_m), bearing, range_m
+        return self.logic.step(t, bearing, own, waypoint, range_m), bearing, range_m
 
 
 class _Flight:
