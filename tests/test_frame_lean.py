@@ -197,3 +197,28 @@ def test_cylinder_check_looking_at_the_samples_first_gives_the_same_answer():
         inside += got
     assert 200 < inside < 1300  # both answers occur
 
+
+
+def test_true_bearing_equals_rows_then_rotate():
+    from saa_core.conventions import bearing_from_body_xyz, body_from_ned_rows, rotate
+    from study.encounter.engine import true_bearing
+
+    rng = np.random.default_rng(13)
+    for _ in range(3000):
+        hs = AircraftState(0.0, rng.normal(0.0, 300.0, 3), np.zeros(3), np.zeros(3), float(rng.uniform(-1.5, 1.5)),
+                           float(rng.uniform(-0.7, 0.7)), float(rng.uniform(-4.0, 4.0)), np.zeros(3), 20.0, 0.0, 0.0)
+        target = hs.position_ned_m + rng.normal(0.0, 800.0, 3)
+        n, e, d = (float(a) - float(b) for a, b in zip(target, hs.position_ned_m, strict=True))
+        want = bearing_from_body_xyz(*rotate(body_from_ned_rows(hs.roll_rad, hs.pitch_rad, hs.yaw_rad), n, e, d))
+        got = true_bearing(hs, target)
+        assert [x.hex() for x in got] == [x.hex() for x in want]
+
+
+def test_controls_are_the_surface_reads_under_their_log_names():
+    from study.world.aircraft import _SURFACE_NAMES
+
+    ac = object.__new__(JSBSimAircraft)
+    values = [0.1, -0.2, 0.03, 0.7]
+    ac._read_surfaces = lambda: list(values)
+    assert ac.controls() == dict(zip(_SURFACE_NAMES, values, strict=True))
+    assert list(ac.controls()) == list(_SURFACE_NAMES)

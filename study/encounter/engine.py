@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from saa_core.camera import PinholeCamera
-from saa_core.conventions import bearing_from_body_xyz, body_from_ned_rows, rotate
+from saa_core.conventions import bearing_from_body_xyz
 from saa_core.types import floats
 from study.encounter.intruder import Behaviour, IntruderGuidance, air_mass_state
 from study.encounter.log import EncounterLog
@@ -229,11 +229,14 @@ class _Flight:
 
     def fly(self) -> None:
         """Every frame: sense, decide, command both aircraft, log, then advance both by one frame."""
-        hs, ist = self.host.state(), self.intruder.state()
-        for k in range(self.n_frames):
-            self.frame(k, hs, ist)
-            if k < self.n_frames - 1:
-                hs, ist = self.host.advance(self.dt_s), self.intruder.advance(self.dt_s)
+        host, intruder, dt_s, frame = self.host, self.intruder, self.dt_s, self.frame
+        hs, ist = host.state(), intruder.state()
+        last = self.n_frames - 1
+        for k in range(last):
+            frame(k, hs, ist)
+            hs, ist = host.advance(dt_s), intruder.advance(dt_s)
+        if last >= 0:
+            frame(last, hs, ist)
 
     def frame(self, k: int, hs, ist) -> None:
         sc, t = self.scenario, self.host.time_s  # the aircraft's clock: k frames of dt, summed exactly
@@ -282,6 +285,23 @@ _SIGNALS: dict[str, tuple[tuple[int, ...], type, object]] = {
     "saa_after_loss": ((), bool, False),
 }  # fmt: skip
 _NAN2 = (_NAN, _NAN)
+
+
+def true_bearing(hs, intruder_position_ned_m) -> tuple[float, float]:
+    """The intruder's azimuth and elevation in the host's body axes: ``bearing_from_body_xyz(*rotate(
+    body_from_ned_rows(roll, pitch, yaw), relative NED))`` with the rotation inlined (the same operations, as in
+    ``CameraSensor.imaged_pixel``; every frame of a full log)."""
+    n_i, e_i, d_i = floats(intruder_position_ned_m)
+    n_h, e_h, d_h = floats(hs.position_ned_m)
+    n, e, d = n_i - n_h, e_i - e_h, d_i - d_h
+    roll, pitch, yaw = hs.roll_rad, hs.pitch_rad, hs.yaw_rad
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    x_b = cp * cy * n + cp * sy * e + -sp * d
+    y_b = (sr * sp * cy - cr * sy) * n + (sr * sp * sy + cr * cy) * e + sr * cp * d
+    z_b = (cr * sp * cy + sr * sy) * n + (cr * sp * sy - sr * cy) * e + cr * cp * d
+    return bearing_from_body_xyz(x_b, y_b, z_b)
 
 
 def column(rows: list, shape: tuple[int, ...], dtype: type) -> np.ndarray:
@@ -376,10 +396,7 @@ class _Recorder(_MetricsRecorder):
         r = self.rows
         r["host_alpha_rad"].append(hs.alpha_rad)
         r["intruder_euler_rad"].append((ist.roll_rad, ist.pitch_rad, ist.yaw_rad))
-        rows = body_from_ned_rows(hs.roll_rad, hs.pitch_rad, hs.yaw_rad)
-        n_i, e_i, d_i = floats(ist.position_ned_m)
-        n_h, e_h, d_h = floats(hs.position_ned_m)
-        r["true_bearing_rad"].append(bearing_from_body_xyz(*rotate(rows, n_i - n_h, e_i - e_h, d_i - d_h)))
+        r["true_bearing_rad"].append(true_bearing(hs, ist.position_ned_m))
         if cmd is not None:
             r["saa_command_rad_s"].append((cmd.pitch_rate_rad_s, cmd.yaw_rate_rad_s))
             r["envelope_centre_rad"].append(cmd.q)

@@ -362,8 +362,10 @@ class JSBSimAircraft:
         self._hold = hold
 
     def controls(self) -> dict[str, float]:
-        """Surface positions (rad) and throttle (norm), for the encounter log."""
-        return dict(zip(_SURFACE_NAMES, self._read_surfaces(), strict=True))
+        """Surface positions (rad) and throttle (norm), for the encounter log (the keys of ``_SURFACE_NAMES``, in
+        its order; written out: every frame of a full log)."""
+        elevator, aileron, rudder, throttle = self._read_surfaces()
+        return {"elevator_rad": elevator, "aileron_rad": aileron, "rudder_rad": rudder, "throttle_norm": throttle}
 
     def set_turn_mode(self, mode: TurnMode) -> None:
         self._require_autopilot().set_turn_mode(mode)
