@@ -222,3 +222,72 @@ def test_controls_are_the_surface_reads_under_their_log_names():
     ac._read_surfaces = lambda: list(values)
     assert ac.controls() == dict(zip(_SURFACE_NAMES, values, strict=True))
     assert list(ac.controls()) == list(_SURFACE_NAMES)
+
+
+class _Counting:
+    """A vehicle whose k-th advance returns k, or raises at ``fail_at``; it logs the calls."""
+
+    def __init__(self, fail_at: int | None = None) -> None:
+        self.calls, self.fail_at = 0, fail_at
+
+    def advance(self, dt_s: float) -> int:
+        self.calls += 1
+        if self.calls == self.fail_at:
+            raise AircraftDiverged("intruder", self.calls * dt_s, "test")
+        return self.calls
+
+
+@pytest.mark.parametrize("n, chunk", [(0, 16), (1, 16), (500, 16), (33, 5), (7, 1)])
+def test_flown_ahead_yields_every_advance_in_order(n, chunk):
+    from study.encounter.engine import flown_ahead
+
+    vehicle = _Counting()
+    states = flown_ahead(vehicle, 0.1, n, chunk)
+    got = []
+    for _ in range(n):
+        got.append(next(states))
+        assert vehicle.calls <= min(n, len(got) + chunk)  # never more than a chunk ahead
+    assert got == list(range(1, n + 1)) and vehicle.calls == n
+    with pytest.raises(StopIteration):
+        next(states)
+
+
+@pytest.mark.parametrize("fail_at", [1, 2, 16, 17, 40])
+def test_flown_ahead_raises_a_failure_where_its_state_would_be(fail_at):
+    from study.encounter.engine import flown_ahead
+
+    states = flown_ahead(_Counting(fail_at), 0.1, 60, 16)
+    got = []
+    with pytest.raises(AircraftDiverged, match="test") as info:
+        for _ in range(60):
+            got.append(next(states))
+    assert got == list(range(1, fail_at)) and info.value.t_s == pytest.approx(0.1 * fail_at)
+
+
+def test_an_intruder_flown_ahead_flies_and_fails_as_one_advanced_every_frame(monkeypatch):
+    import dataclasses
+
+    from study.encounter import engine
+    from study.encounter.scenario import load_scenario
+    from study.world.vehicle import AircraftInit
+
+    # the intruder's line descends at 10 deg from 40 m: it reaches the 20 m AGL limit about 6 s in
+    sc = load_scenario("paper-1-head-on")
+    intruder = AircraftInit(sc.intruder.aircraft, (300.0, 0.0, -40.0), math.pi, -0.1745, sc.intruder.airspeed_m_s)
+    sc = dataclasses.replace(sc, intruder=intruder, duration_s=15.0)
+    results = [engine.run_encounter(sc, saa_enabled=True)]
+    monkeypatch.setattr(engine, "flown_ahead", lambda vehicle, dt_s, n: (vehicle.advance(dt_s) for _ in range(n)))
+    results.append(engine.run_encounter(sc, saa_enabled=True))
+    ahead, per_frame = results
+    assert ahead.outcome is per_frame.outcome is engine.Outcome.DIVERGED
+    assert ahead.failure.aircraft_name == "intruder" and ahead.error == per_frame.error
+    assert 2.0 < ahead.failure.t_s < 12.0 and ahead.log.t_s.size < 120
+    for f in dataclasses.fields(ahead.log):
+        a, b = getattr(ahead.log, f.name), getattr(per_frame.log, f.name)
+        if isinstance(a, np.ndarray):
+            assert _same(a, b), f.name
+        elif isinstance(a, dict):
+            assert a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a), f.name
+        else:
+            assert a == b, f.name
+    assert repr(ahead.metrics) == repr(per_frame.metrics)

@@ -198,6 +198,29 @@ class _Onboard:
         return self.logic.step(t, bearing, own, waypoint, range_m), bearing, range_m
 
 
+AHEAD_FRAMES = 16  # frames of an independent intruder flown at once
+
+
+def flown_ahead(vehicle: Vehicle, dt_s: float, n: int, chunk: int = AHEAD_FRAMES):
+    """The states of ``n`` calls of ``vehicle.advance(dt_s)``, in order, the calls made ``chunk`` at a time: JSBSim
+    steps one model for ``chunk`` frames without the frame's Python in between, which pushes its working set out of
+    the caches every frame (measured: 2-5 us less CPU per frame of paper-1-head-on). The vehicle sees the same
+    calls in the same order, so it flies the same flight; an exception one of them raises is raised where that
+    call's state would have been taken, after the states before it."""
+    done = 0
+    while done < n:
+        batch, error = [], None
+        try:
+            for _ in range(min(chunk, n - done)):
+                batch.append(vehicle.advance(dt_s))
+        except Exception as exc:  # raised below, in its place
+            error = exc
+        done += len(batch)
+        yield from batch
+        if error is not None:
+            raise error
+
+
 class _Flight:
     """One encounter being flown: set up once, then ``fly`` runs the closed loop one camera frame at a time."""
 
@@ -232,9 +255,15 @@ class _Flight:
         host, intruder, dt_s, frame = self.host, self.intruder, self.dt_s, self.frame
         hs, ist = host.state(), intruder.state()
         last = self.n_frames - 1
-        for k in range(last):
-            frame(k, hs, ist)
-            hs, ist = host.advance(dt_s), intruder.advance(dt_s)
+        if self.guidance is None:  # nothing the intruder flies depends on the host: it is flown ahead
+            states = flown_ahead(intruder, dt_s, last)
+            for k in range(last):
+                frame(k, hs, ist)
+                hs, ist = host.advance(dt_s), next(states)
+        else:
+            for k in range(last):
+                frame(k, hs, ist)
+                hs, ist = host.advance(dt_s), intruder.advance(dt_s)
         if last >= 0:
             frame(last, hs, ist)
 
