@@ -25,7 +25,7 @@ import math
 
 from saa_core.controllers import return_bearing, returning_rates
 from saa_core.supervisor import Command, Mode, Supervisor, validate_step_inputs
-from saa_core.types import Bearing, OwnState, replaced
+from saa_core.types import Bearing, OwnState, replaced, with_fields
 
 _TIME_SLACK_S = 1e-9
 # The held heading: zero body rates, flown in RETURN as a post-end manoeuvre (the same for every frame).
@@ -70,7 +70,7 @@ class EnvelopeReading(Supervisor):
             if t_s - self._t_end_s >= self.params.hold_s - _TIME_SLACK_S:
                 self._t_end_s = math.nan
                 return cmd
-            return replaced(cmd, **_HOLD_FIELDS)
+            return with_fields(cmd, _HOLD_FIELDS)
         # "eq17"
         waypoint = validate_step_inputs(t_s, waypoint_ned_m, range_m, self.params)
         q_d, d_c = return_bearing(waypoint, own.position_ned_m, own.roll_rad, own.pitch_rad, own.yaw_rad)

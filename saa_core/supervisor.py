@@ -166,7 +166,9 @@ class IntruderTrack:
                             yaw_rate_rad_s=rates.yaw_rate_rad_s, saturated=rates.saturated, **fields)
 
     def command(self, t_s: float, mode: Mode, **fields) -> Command:
-        values = dict(_INACTIVE)
+        cmd = object.__new__(Command)  # saa_core.types.frozen_record, inlined: the values go straight into its dict
+        values = cmd.__dict__
+        values.update(_INACTIVE)
         values["t_s"] = t_s
         values["mode"] = mode
         values["consecutive_misses"] = self.estimator.consecutive_misses
@@ -176,7 +178,7 @@ class IntruderTrack:
             if not fields.keys() <= _COMMAND_FIELDS:  # what Command(**values) would refuse
                 raise TypeError(f"Command has no field(s) {sorted(fields.keys() - _COMMAND_FIELDS)}")
             values.update(fields)
-        return frozen_record(Command, values)
+        return cmd
 
     def tracked_command(self, t_s: float, mode: Mode, rates: tuple[float, float, bool], shape: EnvelopeShape,
                         q: np.ndarray, q_dot: np.ndarray, q_n: np.ndarray, de_dt_hat: np.ndarray, q_d: np.ndarray,

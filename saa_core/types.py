@@ -24,9 +24,17 @@ def replaced(record: T, **changes) -> T:
     """``dataclasses.replace(record, **changes)`` for a record whose ``__init__`` only stores its fields (no
     ``__post_init__``): built by ``frozen_record``. ``changes`` must name fields of the record (callers pass
     literals)."""
-    values = dict(record.__dict__)
+    return with_fields(record, changes)
+
+
+def with_fields(record: T, changes: dict[str, Any]) -> T:
+    """``replaced(record, **changes)`` with the changes as a dict (a constant one: no keyword packing), the
+    instance dict filled once."""
+    obj = object.__new__(type(record))
+    values = obj.__dict__
+    values.update(record.__dict__)
     values.update(changes)
-    return frozen_record(type(record), values)
+    return obj
 
 
 _F64 = np.dtype(np.float64)

@@ -217,3 +217,20 @@ def test_folded_checks_still_raise_for_the_same_inputs():
             sup = Supervisor(P, CAMERA)
             sup.step(1.0, Bearing(1.0, 0.01, 0.0), _own(1.0, rng), waypoint)
             sup.step(0.9, None, _own(0.9, rng), waypoint)
+
+
+def test_with_fields_equals_dataclasses_replace_and_leaves_both_inputs_alone():
+    import dataclasses
+
+    from saa_core.readings import _HOLD_FIELDS
+    from saa_core.types import with_fields
+
+    sup = EnvelopeReading(P, CAMERA)
+    cmd = sup.step(0.0, Bearing(0.0, 0.01, 0.0), _own(0.0, np.random.default_rng(19)), np.array([500.0, 0.0, -1e2]))
+    before, changes = repr(cmd), dict(_HOLD_FIELDS)
+    held = with_fields(cmd, _HOLD_FIELDS)
+    assert repr(held) == repr(dataclasses.replace(cmd, **_HOLD_FIELDS))
+    assert held.mode is Mode.RETURN and held.active and held.returning_after_loss and held.yaw_rate_rad_s == 0.0
+    assert repr(cmd) == before and _HOLD_FIELDS == changes  # neither input changed
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        held.active = False
