@@ -234,3 +234,21 @@ def test_with_fields_equals_dataclasses_replace_and_leaves_both_inputs_alone():
     assert repr(cmd) == before and _HOLD_FIELDS == changes  # neither input changed
     with pytest.raises(dataclasses.FrozenInstanceError):
         held.active = False
+
+
+def test_filterpy_update_gives_the_same_numbers_for_a_column_measurement():
+    """The estimator hands ``filterpy.kalman.update`` its measurement as a (2, 1) column instead of a (2,) vector."""
+    from filterpy.kalman import update
+
+    from saa_core.estimator import _H
+
+    rng = np.random.default_rng(23)
+    r = np.eye(2) * P.bearing_sigma_rad**2
+    for _ in range(500):
+        a = rng.normal(0.0, 1e-2, (4, 4))
+        p = a @ a.T + np.diag(rng.uniform(1e-8, 1e-4, 4))  # a covariance: symmetric positive definite
+        x = rng.normal(0.0, 0.3, 4)
+        z0, z1 = (x[:2] + rng.normal(0.0, 0.01, 2)).tolist()
+        x_col, p_col = update(x, p, np.array([[z0], [z1]]), r, _H)
+        x_vec, p_vec = update(x, p, np.array([z0, z1]), r, _H)
+        assert x_col.shape == (4,) and x_col.tobytes() == x_vec.tobytes() and p_col.tobytes() == p_vec.tobytes()
