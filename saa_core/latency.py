@@ -54,12 +54,8 @@ class AttitudeHistory:
     def to_now(self, bearing: Bearing | None, own: OwnState) -> Bearing | None:
         """Push ``own`` and return ``bearing`` as seen from the current body frame (unchanged if it is current,
         missing, or older than the history)."""
-        frames, t_now = self._frames, own.t_s
-        frames.append((t_now, own.roll_rad, own.pitch_rad, own.yaw_rad))  # push(own), inlined: every frame does it
-        oldest = t_now - self.horizon_s - _TIME_MATCH_S
-        while frames and frames[0][0] < oldest:
-            frames.popleft()
-        if bearing is None or bearing.t_s >= t_now - _TIME_MATCH_S:
+        self.push(own)
+        if bearing is None or bearing.t_s >= own.t_s - _TIME_MATCH_S:
             return bearing
         then = self._at(bearing.t_s)
         if then is None:

@@ -141,9 +141,7 @@ class IntruderTrack:
     def advance(self, t_s: float, bearing: Bearing | None, own: OwnState, d_m: float):
         """``update`` on floats for a caller that has checked ``t_s`` and picked ``d_m``: ``(estimate, lost)`` with
         the estimate as ``BearingEstimator.advance``'s tuple (or None)."""
-        if self._history is not None and (bearing is None or math.isfinite(bearing.t_s)):  # _to_now, inlined
-            bearing = self._history.to_now(bearing, own)
-        out = self.estimator.advance(t_s, bearing, own, d_m)
+        out = self.estimator.advance(t_s, self._to_now(bearing, own), own, d_m)
         if out is None:
             return None, False
         if self.estimator.consecutive_misses > self.params.max_missed_frames:
@@ -166,9 +164,7 @@ class IntruderTrack:
                             yaw_rate_rad_s=rates.yaw_rate_rad_s, saturated=rates.saturated, **fields)
 
     def command(self, t_s: float, mode: Mode, **fields) -> Command:
-        cmd = object.__new__(Command)  # saa_core.types.frozen_record, inlined: the values go straight into its dict
-        values = cmd.__dict__
-        values.update(_INACTIVE)
+        values = dict(_INACTIVE)
         values["t_s"] = t_s
         values["mode"] = mode
         values["consecutive_misses"] = self.estimator.consecutive_misses
@@ -178,7 +174,7 @@ class IntruderTrack:
             if not fields.keys() <= _COMMAND_FIELDS:  # what Command(**values) would refuse
                 raise TypeError(f"Command has no field(s) {sorted(fields.keys() - _COMMAND_FIELDS)}")
             values.update(fields)
-        return cmd
+        return frozen_record(Command, values)
 
     def tracked_command(self, t_s: float, mode: Mode, rates: tuple[float, float, bool], shape: EnvelopeShape,
                         q: np.ndarray, q_dot: np.ndarray, q_n: np.ndarray, de_dt_hat: np.ndarray, q_d: np.ndarray,

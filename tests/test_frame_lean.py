@@ -276,7 +276,7 @@ def test_an_intruder_flown_ahead_flies_and_fails_as_one_advanced_every_frame(mon
     intruder = AircraftInit(sc.intruder.aircraft, (300.0, 0.0, -40.0), math.pi, -0.1745, sc.intruder.airspeed_m_s)
     sc = dataclasses.replace(sc, intruder=intruder, duration_s=15.0)
     results = [engine.run_encounter(sc, saa_enabled=True)]
-    monkeypatch.setattr(engine, "flown_ahead", lambda vehicle, dt_s, n: (vehicle.advance(dt_s) for _ in range(n)))
+    monkeypatch.setattr(engine, "flown_ahead", lambda vehicle, dt_s, n, _: (vehicle.advance(dt_s) for _ in range(n)))
     results.append(engine.run_encounter(sc, saa_enabled=True))
     ahead, per_frame = results
     assert ahead.outcome is per_frame.outcome is engine.Outcome.DIVERGED

@@ -27,7 +27,6 @@ import numpy as np
 
 from saa_core.camera import PinholeCamera
 from saa_core.conventions import bearing_from_body_xyz
-from saa_core.types import floats
 from study.encounter.intruder import Behaviour, IntruderGuidance, air_mass_state
 from study.encounter.log import EncounterLog
 from study.encounter.metrics import Metrics, compute_metrics
@@ -36,6 +35,7 @@ from study.errors import AircraftDiverged
 from study.world.autopilot import TurnMode
 from study.world.camera_choice import make_sensor
 from study.world.guidance import PathFollower, RouteFollower, StraightPath, WaypointPath
+from study.world.sensor import body_xyz
 from study.world.vehicle import AircraftInit, FlightModel, Vehicle
 
 
@@ -202,11 +202,12 @@ AHEAD_FRAMES = 16  # frames of an independent intruder flown at once
 
 
 def flown_ahead(vehicle: Vehicle, dt_s: float, n: int, chunk: int = AHEAD_FRAMES):
-    """The states of ``n`` calls of ``vehicle.advance(dt_s)``, in order, the calls made ``chunk`` at a time: JSBSim
-    steps one model for ``chunk`` frames without the frame's Python in between, which pushes its working set out of
-    the caches every frame (measured: 2-5 us less CPU per frame of paper-1-head-on). The vehicle sees the same
-    calls in the same order, so it flies the same flight; an exception one of them raises is raised where that
-    call's state would have been taken, after the states before it."""
+    """The states of ``n`` calls of ``vehicle.advance(dt_s)``, in order, the calls made ``chunk`` at a time (1: each
+    when its state is asked for, as a frame-by-frame loop). Flown ahead, JSBSim steps one model for ``chunk`` frames
+    without the frame's Python in between, which pushes its working set out of the caches every frame (measured:
+    ~5-13 us less CPU per frame of paper-1-head-on, docs/speed.md step 14c). The vehicle sees the same calls in the
+    same order, so it flies the same flight; an exception one of them raises is raised where that call's state
+    would have been taken, after the states before it."""
     done = 0
     while done < n:
         batch, error = [], None
@@ -255,15 +256,11 @@ class _Flight:
         host, intruder, dt_s, frame = self.host, self.intruder, self.dt_s, self.frame
         hs, ist = host.state(), intruder.state()
         last = self.n_frames - 1
-        if self.guidance is None:  # nothing the intruder flies depends on the host: it is flown ahead
-            states = flown_ahead(intruder, dt_s, last)
-            for k in range(last):
-                frame(k, hs, ist)
-                hs, ist = host.advance(dt_s), next(states)
-        else:
-            for k in range(last):
-                frame(k, hs, ist)
-                hs, ist = host.advance(dt_s), intruder.advance(dt_s)
+        # nothing the intruder flies depends on the host (no guidance): it is flown ahead; else frame by frame
+        states = flown_ahead(intruder, dt_s, last, AHEAD_FRAMES if self.guidance is None else 1)
+        for k in range(last):
+            frame(k, hs, ist)
+            hs, ist = host.advance(dt_s), next(states)
         if last >= 0:
             frame(last, hs, ist)
 
@@ -317,20 +314,8 @@ _NAN2 = (_NAN, _NAN)
 
 
 def true_bearing(hs, intruder_position_ned_m) -> tuple[float, float]:
-    """The intruder's azimuth and elevation in the host's body axes: ``bearing_from_body_xyz(*rotate(
-    body_from_ned_rows(roll, pitch, yaw), relative NED))`` with the rotation inlined (the same operations, as in
-    ``CameraSensor.imaged_pixel``; every frame of a full log)."""
-    n_i, e_i, d_i = floats(intruder_position_ned_m)
-    n_h, e_h, d_h = floats(hs.position_ned_m)
-    n, e, d = n_i - n_h, e_i - e_h, d_i - d_h
-    roll, pitch, yaw = hs.roll_rad, hs.pitch_rad, hs.yaw_rad
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    x_b = cp * cy * n + cp * sy * e + -sp * d
-    y_b = (sr * sp * cy - cr * sy) * n + (sr * sp * sy + cr * cy) * e + sr * cp * d
-    z_b = (cr * sp * cy + sr * sy) * n + (cr * sp * sy - sr * cy) * e + cr * cp * d
-    return bearing_from_body_xyz(x_b, y_b, z_b)
+    """The intruder's azimuth and elevation in the host's body axes (every frame of a full log)."""
+    return bearing_from_body_xyz(*body_xyz(hs, intruder_position_ned_m))
 
 
 def column(rows: list, shape: tuple[int, ...], dtype: type) -> np.ndarray:

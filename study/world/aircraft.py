@@ -29,6 +29,7 @@ from pathlib import Path
 import jsbsim
 import numpy as np
 
+from saa_core.types import frozen_record
 from study.errors import AircraftDiverged, SAAStudyError
 from study.world import properties as P
 from study.world.aircraft_registry import JSBSIM_MODELS, PROJECT_AIRCRAFT_DIR, check_aircraft, model_xml
@@ -39,7 +40,6 @@ from study.world.line_guidance import GUIDANCE_STEPS, LineGuidance, has_line_gui
 from study.world.state import AircraftState
 from study.world.vehicle import AircraftInit
 
-_new_record = object.__new__  # saa_core.types.frozen_record's first half, for the states
 BUNDLED_MODELS = JSBSIM_MODELS  # the only things taken from JSBSim's package
 HOLD_RATE_HZ = 10.0  # outer-loop (line hold) rate, the SAA command rate
 
@@ -458,15 +458,14 @@ class JSBSimAircraft:
 
     def _state_from(self, sample: list[float]) -> AircraftState:
         # LocalFrame.ned_tuple_from_ecef inlined (the same operations in the same order), the sample indexed
-        # directly and the record built as frozen_record does: the per-frame path, twice a frame
+        # directly: the per-frame path, twice a frame
         frame = self.frame
         dx, dy, dz = sample[1] - frame._x0, sample[2] - frame._y0, sample[3] - frame._z0
         (a, b, c), (d, e, f), (g, h, i) = frame._rows
         vec = np.array((a * dx + b * dy + c * dz, d * dx + e * dy + f * dz, g * dx + h * dy + i * dz,
                         sample[4], sample[5], sample[6], sample[7], sample[8], sample[9],
                         sample[13], sample[14], sample[15]))  # one array, four views: cheaper than four arrays
-        state = _new_record(AircraftState)
-        state.__dict__.update({
+        return frozen_record(AircraftState, {
             "t_s": sample[0] - self._t0_s,
             "position_ned_m": vec[0:3],
             "velocity_ned_m_s": vec[3:6],
@@ -479,7 +478,6 @@ class JSBSimAircraft:
             "alpha_rad": sample[17],
             "beta_rad": sample[18],
         })
-        return state
 
     # --- internals ---
     def _require_autopilot(self) -> RateAutopilot:

@@ -115,6 +115,22 @@ def undistort_to_bearing(detection: PixelDetection, params: SensorParams) -> Bea
                    size_rad=detection.size_px / params.angular_fx_px)
 
 
+
+def body_xyz(host: AircraftState, target_position_ned_m) -> tuple[float, float, float]:
+    """The target's position relative to the host in the host's body axes (m): ``saa_core.conventions.rotate(
+    body_from_ned_rows(roll, pitch, yaw), relative NED)`` with the rotation inlined (the same operations, in plain
+    floats: every frame of every encounter, for the camera and the full log's true bearing)."""
+    n_i, e_i, d_i = floats(target_position_ned_m)
+    n_h, e_h, d_h = floats(host.position_ned_m)
+    n, e, d = n_i - n_h, e_i - e_h, d_i - d_h
+    roll, pitch, yaw = host.roll_rad, host.pitch_rad, host.yaw_rad
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return (cp * cy * n + cp * sy * e + -sp * d,
+            (sr * sp * cy - cr * sy) * n + (sr * sp * sy + cr * cy) * e + sr * cp * d,
+            (cr * sp * cy + sr * sy) * n + (cr * sp * sy - sr * cy) * e + cr * cp * d)
+
 class CameraSensor:
     """The forward camera and its one-target detector; ``frame`` once per camera frame."""
 
@@ -162,17 +178,7 @@ class CameraSensor:
     ) -> tuple[tuple[float, float] | None, float]:
         """Noiseless imaged pixel of the intruder (None if not visible) and its range (m). Scalar float code: it runs
         every frame of every Monte Carlo encounter."""
-        n_i, e_i, d_i = floats(intruder_position_ned_m)
-        n_h, e_h, d_h = floats(host.position_ned_m)
-        n, e, d = n_i - n_h, e_i - e_h, d_i - d_h
-        # R_bn (n, e, d): saa_core.conventions.rotate(body_from_ned_rows(...)), the same operations inlined
-        roll, pitch, yaw = host.roll_rad, host.pitch_rad, host.yaw_rad
-        cr, sr = math.cos(roll), math.sin(roll)
-        cp, sp = math.cos(pitch), math.sin(pitch)
-        cy, sy = math.cos(yaw), math.sin(yaw)
-        x_b = cp * cy * n + cp * sy * e + -sp * d
-        y_b = (sr * sp * cy - cr * sy) * n + (sr * sp * sy + cr * cy) * e + sr * cp * d
-        z_b = (cr * sp * cy + sr * sy) * n + (cr * sp * sy - sr * cy) * e + cr * cp * d
+        x_b, y_b, z_b = body_xyz(host, intruder_position_ned_m)
         range_m = math.sqrt(x_b * x_b + y_b * y_b + z_b * z_b)
         if self._lens.enabled:
             pixel = self._lens.project((x_b, y_b, z_b))
