@@ -21,7 +21,7 @@ from study.airspace.pairing import PairingDesign, pair
 from study.airspace.uncor import UncorrelatedModel
 from study.encounter import engine
 from study.encounter.scenario import load_scenario
-from study.world.track_follower import TimedTrack, fly_track
+from study.world.flight.track_follower import TimedTrack, fly_track
 
 GOAL_FRACTION = 0.05
 

@@ -19,9 +19,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from study.world import properties as P
-from study.world.aircraft import PROJECT_AIRCRAFT_DIR, JSBSimAircraft, load_fdm
-from study.world.vehicle import AircraftInit
+from study.world.flight import properties as P
+from study.world.flight.aircraft import PROJECT_AIRCRAFT_DIR, JSBSimAircraft, load_fdm
+from study.world.flight.vehicle import AircraftInit
 
 SIM_S = 10.0
 REPEATS = 21

@@ -38,10 +38,10 @@ import numpy as np
 from saa_core.supervisor import Supervisor
 from study.encounter import engine
 from study.encounter.scenario import load_scenario
-from study.world.aircraft import JSBSimAircraft
-from study.world.autopilot import RateLineHold, SurfaceLineHold
-from study.world.sensor import CameraSensor
-from study.world.state import AircraftState
+from study.world.flight.aircraft import JSBSimAircraft
+from study.world.flight.autopilot import RateLineHold, SurfaceLineHold
+from study.world.flight.state import AircraftState
+from study.world.sensing.sensor import CameraSensor
 
 GOAL_RATIO, STRETCH_RATIO = 2.0, 1.5  # issue #12; about 1.2 is the floor with no Python per frame
 FLUSH_BYTES = 4 << 20  # the L2 size of the machine this was written on

@@ -50,8 +50,10 @@ def main() -> None:
     print(f"rebuild one record on the worker        {med(rebuild) * 1e3:8.2f} ms, task {light / 1e3:.1f} kB")
     print(f"ship one record (pickle dumps + loads)  {med(ship) * 1e3:8.2f} ms, task {med(sizes) / 1e3:.1f} kB")
     print(f"fly the encounter once (unequipped)     {flight * 1e3:8.1f} ms")
-    print(f"rebuild / flight = {med(rebuild) / flight:.2%}; ship / flight = {med(ship) / flight:.2%}; "
-          f"task size ship / rebuild = {med(sizes) / light:.1f}x")
+    print(
+        f"rebuild / flight = {med(rebuild) / flight:.2%}; ship / flight = {med(ship) / flight:.2%}; "
+        f"task size ship / rebuild = {med(sizes) / light:.1f}x"
+    )
 
 
 if __name__ == "__main__":

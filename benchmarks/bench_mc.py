@@ -29,8 +29,17 @@ def timed_run(study, n_enc: int, workers: int, tmp: Path) -> tuple[float, float]
     """Wall time of the study, and the sum of the flight times measured inside the tasks."""
     from distributed import Client, LocalCluster
 
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=":0", silence_logs=40) as cluster, Client(cluster) as client:
+    with (
+        LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=":0",
+            silence_logs=40,
+        ) as cluster,
+        Client(cluster) as client,
+    ):
         warm = tmp / f"warm{workers}.sqlite"  # imports kinematic/saa_core on every worker
         run_study(study, warm, client=client, max_encounters=workers, progress=False)
         out = tmp / f"bench{workers}.sqlite"
@@ -68,8 +77,17 @@ def main() -> None:
         store.initialise(study, resume=False)
         t0 = time.perf_counter()
         for r, a, m in results:
-            store.write_run({"encounter_index": r["encounter_index"], "arm_id": a["arm_id"], "seed": r["flight_seed"],
-                             "record": r, "status": "ok", "metrics": m, "wall_time_s": 0.0})
+            store.write_run(
+                {
+                    "encounter_index": r["encounter_index"],
+                    "arm_id": a["arm_id"],
+                    "seed": r["flight_seed"],
+                    "record": r,
+                    "status": "ok",
+                    "metrics": m,
+                    "wall_time_s": 0.0,
+                }
+            )
         store_s = time.perf_counter() - t0
         store.close()
 
@@ -87,11 +105,15 @@ def main() -> None:
     print(f"2 workers: {t2:.2f} s  {n_enc / t2:.2f} encounters/s  {runs / t2:.2f} runs/s")
     print(f"speed-up 1 -> 2 workers: {t1 / t2:.2f}x (goal >= 1.8x)")
     print(f"machinery overhead on 1 worker: {100 * overhead:+.1f} % of the flight time (goal < 5 %)")
-    print(f"machinery overhead against the in-task flight times: 1 worker {100 * overhead_task1:+.1f} %, "
-          f"2 workers {100 * overhead_task2:+.1f} % (worker-seconds not spent flying)")
-    print(f"  sampling {1e3 * sampling_s / runs:.2f} ms/run ({100 * sampling_s / flight_s:.2f} %), "
-          f"store {1e3 * store_s / runs:.2f} ms/run ({100 * store_s / flight_s:.2f} %), "
-          f"scheduling and the rest {1e3 * (t1 - flight_s - sampling_s - store_s) / runs:.2f} ms/run")
+    print(
+        f"machinery overhead against the in-task flight times: 1 worker {100 * overhead_task1:+.1f} %, "
+        f"2 workers {100 * overhead_task2:+.1f} % (worker-seconds not spent flying)"
+    )
+    print(
+        f"  sampling {1e3 * sampling_s / runs:.2f} ms/run ({100 * sampling_s / flight_s:.2f} %), "
+        f"store {1e3 * store_s / runs:.2f} ms/run ({100 * store_s / flight_s:.2f} %), "
+        f"scheduling and the rest {1e3 * (t1 - flight_s - sampling_s - store_s) / runs:.2f} ms/run"
+    )
 
 
 if __name__ == "__main__":

@@ -20,10 +20,10 @@ import numpy as np
 
 from study.encounter import engine
 from study.encounter.scenario import load_scenario
-from study.world.imaging import scene
-from study.world.imaging.detector import Detector
-from study.world.sensor import CameraSensor
-from study.world.state import AircraftState
+from study.world.flight.state import AircraftState
+from study.world.sensing.imaging import scene
+from study.world.sensing.imaging.detector import Detector
+from study.world.sensing.sensor import CameraSensor
 
 GOAL_FRACTION = 0.02
 
@@ -33,10 +33,19 @@ def _states(log) -> list[tuple[float, AircraftState, np.ndarray]]:
     out = []
     for k, t in enumerate(log.t_s):
         roll, pitch, yaw = log.host_euler_rad[k]
-        host = AircraftState(t_s=float(t), position_ned_m=log.host_position_ned_m[k], velocity_ned_m_s=zero,
-                             velocity_body_m_s=zero, roll_rad=float(roll), pitch_rad=float(pitch),
-                             yaw_rad=float(yaw), body_rates_rad_s=zero, airspeed_m_s=20.0, alpha_rad=0.0,
-                             beta_rad=0.0)
+        host = AircraftState(
+            t_s=float(t),
+            position_ned_m=log.host_position_ned_m[k],
+            velocity_ned_m_s=zero,
+            velocity_body_m_s=zero,
+            roll_rad=float(roll),
+            pitch_rad=float(pitch),
+            yaw_rad=float(yaw),
+            body_rates_rad_s=zero,
+            airspeed_m_s=20.0,
+            alpha_rad=0.0,
+            beta_rad=0.0,
+        )
         out.append((float(t), host, log.intruder_position_ned_m[k]))
     return out
 

@@ -52,8 +52,9 @@ class Probe:
     def __init__(self, label: str, tree: Path) -> None:
         self.label = label
         env = dict(os.environ, PYTHONPATH=f"{tree}{os.pathsep}{PROBE.parent}", MPLBACKEND="Agg")
-        self.proc = subprocess.Popen([sys.executable, str(PROBE)], cwd=tree, env=env, text=True,
-                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+        self.proc = subprocess.Popen(
+            [sys.executable, str(PROBE)], cwd=tree, env=env, text=True, stdin=subprocess.PIPE, stdout=subprocess.PIPE
+        )
 
     def ask(self, what: str, **kwargs) -> dict:
         self.proc.stdin.write(json.dumps({"what": what, **kwargs}) + "\n")
@@ -95,8 +96,10 @@ def closed_loop(probes: list[Probe], scenario: str, repeats: int) -> None:
             closed[p.label].append(p.ask("closed", scenario=scenario))
             bare[p.label].append(p.ask("bare", scenario=scenario))
     steps = {p.label: bare[p.label][0]["steps"] // 2 for p in probes}  # each tree's own copy of the scenario
-    print(f"1. closed loop vs bare JSBSim: {scenario}, SAA on, 2 x {steps['current']} JSBSim steps (the baseline's "
-          f"scenario: 2 x {steps['baseline']}); thread CPU ms, {repeats} interleaved repeats")
+    print(
+        f"1. closed loop vs bare JSBSim: {scenario}, SAA on, 2 x {steps['current']} JSBSim steps (the baseline's "
+        f"scenario: 2 x {steps['baseline']}); thread CPU ms, {repeats} interleaved repeats"
+    )
     print(f"   {'tree':<9} {'closed min':>10} {'median':>8} {'bare min':>9} {'median':>8}   ratio min / median")
     cpu = {}
     for p in probes:
@@ -104,13 +107,23 @@ def closed_loop(probes: list[Probe], scenario: str, repeats: int) -> None:
         b = [r["cpu_s"] for r in bare[p.label]]
         cpu[p.label] = c
         r_min, r_med = ratios(c, b)
-        note = (f"   target <= {TARGET_RATIO}: {verdict(r_med, TARGET_RATIO)}, stretch <= {STRETCH_RATIO}: "
-                f"{verdict(r_med, STRETCH_RATIO)}") if p.label == "current" else ""
-        print(f"   {p.label:<9} {min(c) * 1e3:10.1f} {statistics.median(c) * 1e3:8.1f} {min(b) * 1e3:9.1f} "
-              f"{statistics.median(b) * 1e3:8.1f}   {r_min:5.2f} / {r_med:5.2f}{note}")
+        note = (
+            (
+                f"   target <= {TARGET_RATIO}: {verdict(r_med, TARGET_RATIO)}, stretch <= {STRETCH_RATIO}: "
+                f"{verdict(r_med, STRETCH_RATIO)}"
+            )
+            if p.label == "current"
+            else ""
+        )
+        print(
+            f"   {p.label:<9} {min(c) * 1e3:10.1f} {statistics.median(c) * 1e3:8.1f} {min(b) * 1e3:9.1f} "
+            f"{statistics.median(b) * 1e3:8.1f}   {r_min:5.2f} / {r_med:5.2f}{note}"
+        )
     s_min, s_med = ratios(cpu["baseline"], cpu["current"])
-    print(f"   closed-loop speed-up, baseline CPU / current CPU: {s_min:.2f} / {s_med:.2f} (each tree flies its own "
-          "copy of the scenario)")
+    print(
+        f"   closed-loop speed-up, baseline CPU / current CPU: {s_min:.2f} / {s_med:.2f} (each tree flies its own "
+        "copy of the scenario)"
+    )
     # A Monte Carlo run logs only what its metrics read (run_encounter(metrics_only=True)); the baseline has no
     # such log, so this row is the current tree's only, against its own bare stepping of the same repeats.
     current = probes[1]
@@ -122,46 +135,73 @@ def closed_loop(probes: list[Probe], scenario: str, repeats: int) -> None:
         c = [r["cpu_s"] for r in lean]
         b = [r["cpu_s"] for r in lean_bare]
         r_min, r_med = ratios(c, b)
-        print(f"   {'current, metrics-only log (a Monte Carlo run)':<46} closed min {min(c) * 1e3:.1f}, median "
-              f"{statistics.median(c) * 1e3:.1f}   ratio min / median {r_min:5.2f} / {r_med:5.2f}")
+        print(
+            f"   {'current, metrics-only log (a Monte Carlo run)':<46} closed min {min(c) * 1e3:.1f}, median "
+            f"{statistics.median(c) * 1e3:.1f}   ratio min / median {r_min:5.2f} / {r_med:5.2f}"
+        )
 
 
 def study_throughput(probes: list[Probe], study: str, n_enc: int, repeats: int) -> None:
     runs = interleaved(probes, repeats, "study_runs", path=study, indices=list(range(n_enc)))
     per_pass = {label: [sum(r["cpu_s"] for r in rep["runs"]) for rep in reps] for label, reps in runs.items()}
     n = len(runs["current"][0]["runs"])
-    print(f"\n2. example study mix: {study}, encounters 0-{n_enc - 1} x every arm = {n} runs per pass, "
-          f"{repeats} interleaved passes; thread CPU")
+    print(
+        f"\n2. example study mix: {study}, encounters 0-{n_enc - 1} x every arm = {n} runs per pass, "
+        f"{repeats} interleaved passes; thread CPU"
+    )
     for label, totals in per_pass.items():
-        print(f"   {label:<9} runs per CPU-second: best pass {n / min(totals):6.2f}, median pass "
-              f"{n / statistics.median(totals):6.2f}  ({1e3 * min(totals) / n:.0f} ms CPU per run)")
+        print(
+            f"   {label:<9} runs per CPU-second: best pass {n / min(totals):6.2f}, median pass "
+            f"{n / statistics.median(totals):6.2f}  ({1e3 * min(totals) / n:.0f} ms CPU per run)"
+        )
     s_min, s_med = ratios(per_pass["baseline"], per_pass["current"])
-    print(f"   runs per CPU-second, current / baseline: {s_min:.2f} / {s_med:.2f}   target >= {TARGET_STUDY}: "
-          f"{verdict(s_med, TARGET_STUDY, below=False)}")
+    print(
+        f"   runs per CPU-second, current / baseline: {s_min:.2f} / {s_med:.2f}   target >= {TARGET_STUDY}: "
+        f"{verdict(s_med, TARGET_STUDY, below=False)}"
+    )
     tags = {label: [(r["index"], r["arm"], r["tag"]) for r in reps[0]["runs"]] for label, reps in runs.items()}
     moved = [(a, b) for a, b in zip(tags["baseline"], tags["current"], strict=True) if a != b]
-    print(f"   discrete outcome (outcome:nmac:lowc:switches) per run: {n - len(moved)} of {n} identical"
-          + "".join(f"\n     encounter {a[0]} arm {a[1]}: {a[2]} -> {b[2]}" for a, b in moved))
+    print(
+        f"   discrete outcome (outcome:nmac:lowc:switches) per run: {n - len(moved)} of {n} identical"
+        + "".join(f"\n     encounter {a[0]} arm {a[1]}: {a[2]} -> {b[2]}" for a, b in moved)
+    )
 
 
 def machinery(probes: list[Probe], study: str, n_runs: int, processes: int, threads: int, repeats: int) -> None:
-    res = interleaved(probes, repeats, "machinery", path=study, n_runs=n_runs, worker_processes=processes,
-                      threads=threads, flight="noop_flight:fly")
-    print(f"\n3. study machinery: {n_runs} runs of a no-op flight function, local cluster of {processes} worker "
-          f"processes x {threads} threads = {processes * threads} workers; CPU of the main process (client, "
-          f"scheduler, store), {repeats} interleaved repeats")
+    res = interleaved(
+        probes,
+        repeats,
+        "machinery",
+        path=study,
+        n_runs=n_runs,
+        worker_processes=processes,
+        threads=threads,
+        flight="noop_flight:fly",
+    )
+    print(
+        f"\n3. study machinery: {n_runs} runs of a no-op flight function, local cluster of {processes} worker "
+        f"processes x {threads} threads = {processes * threads} workers; CPU of the main process (client, "
+        f"scheduler, store), {repeats} interleaved repeats"
+    )
     for label, reps in res.items():
         per_run = [r["cpu_s"] / r["runs"] * 1e3 for r in reps]
         rate = [r["runs"] / r["wall_s"] for r in reps]
         growth = [g for r in reps for g in r["worker_rss_growth_mib"]]
         main_growth = [r["main_rss_growth_mib"] for r in reps]
-        note = (f"   target < {TARGET_MAIN_MS} ms: {verdict(statistics.median(per_run), TARGET_MAIN_MS)}"
-                if label == "current" else "")
-        print(f"   {label:<9} main CPU per run: min {min(per_run):.2f} ms, median {statistics.median(per_run):.2f} "
-              f"ms (ceiling {1e3 / statistics.median(per_run):.0f} runs/s; reached {max(rate):.0f} runs/s here)"
-              f"{note}")
-        print(f"   {'':<9} RSS growth over {n_runs} runs: workers max {max(growth):.1f} MiB (target < "
-              f"{TARGET_RSS_MIB * n_runs / 1000:.0f}), main process median {statistics.median(main_growth):.1f} MiB")
+        note = (
+            f"   target < {TARGET_MAIN_MS} ms: {verdict(statistics.median(per_run), TARGET_MAIN_MS)}"
+            if label == "current"
+            else ""
+        )
+        print(
+            f"   {label:<9} main CPU per run: min {min(per_run):.2f} ms, median {statistics.median(per_run):.2f} "
+            f"ms (ceiling {1e3 / statistics.median(per_run):.0f} runs/s; reached {max(rate):.0f} runs/s here)"
+            f"{note}"
+        )
+        print(
+            f"   {'':<9} RSS growth over {n_runs} runs: workers max {max(growth):.1f} MiB (target < "
+            f"{TARGET_RSS_MIB * n_runs / 1000:.0f}), main process median {statistics.median(main_growth):.1f} MiB"
+        )
 
 
 def main() -> None:
@@ -169,9 +209,12 @@ def main() -> None:
     ap.add_argument("--baseline", default=BASELINE_TAG, help="git tag or commit to compare with")
     ap.add_argument("--scenario", default="paper-1-head-on")
     ap.add_argument("--repeats", type=int, default=5)
-    ap.add_argument("--study", default=None,
-                    help="study file both trees fly (default: the baseline's study/studies/example.toml, which both "
-                         "trees read; this tree's own example uses options the baseline does not know)")
+    ap.add_argument(
+        "--study",
+        default=None,
+        help="study file both trees fly (default: the baseline's study/studies/example.toml, which both "
+        "trees read; this tree's own example uses options the baseline does not know)",
+    )
     ap.add_argument("--study-encounters", type=int, default=6)
     ap.add_argument("--study-repeats", type=int, default=3)
     ap.add_argument("--machinery-runs", type=int, default=1200)
@@ -194,8 +237,9 @@ def main() -> None:
             if "study" in only:
                 study_throughput(probes, study, args.study_encounters, args.study_repeats)
             if "machinery" in only:
-                machinery(probes, study, args.machinery_runs, args.worker_processes, args.threads,
-                          args.machinery_repeats)
+                machinery(
+                    probes, study, args.machinery_runs, args.worker_processes, args.threads, args.machinery_repeats
+                )
         finally:
             for p in probes:
                 p.close()

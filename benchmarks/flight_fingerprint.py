@@ -54,8 +54,9 @@ def dump(path: str, n_example: int, n_stress: int) -> None:
         name, dynamics, turn_mode = case
         sc = load_scenario(name)
         if dynamics == regression.IDEAL:
-            sensor = dataclasses.replace(sc.sensor, pixel_noise_px=0.0, detection_p50_px=0.0, detection_scale_px=0.0,
-                                         profile="")
+            sensor = dataclasses.replace(
+                sc.sensor, pixel_noise_px=0.0, detection_p50_px=0.0, detection_scale_px=0.0, profile=""
+            )
             sc, dynamics = dataclasses.replace(sc, sensor=sensor), "kinematic"
         elif dynamics == regression.NEAR_IDEAL:
             sensor = dataclasses.replace(sc.sensor, profile="", detection_p50_px=0.5, detection_scale_px=0.1)
@@ -63,7 +64,8 @@ def dump(path: str, n_example: int, n_stress: int) -> None:
         sc = dataclasses.replace(sc, dynamics=dynamics, turn_mode=turn_mode)
         for on in (True, False):
             out[f"regression/{'/'.join(case)}/saa-{on}"] = _fingerprint(
-                run_encounter(sc, saa_enabled=on), run_encounter(sc, saa_enabled=on, metrics_only=True))
+                run_encounter(sc, saa_enabled=on), run_encounter(sc, saa_enabled=on, metrics_only=True)
+            )
     for study_path, n in (("study/studies/example.toml", n_example), ("study/studies/stress.toml", n_stress)):
         study = load_study(study_path)
         for i in range(n):
@@ -71,7 +73,8 @@ def dump(path: str, n_example: int, n_stress: int) -> None:
             seed = int(record["flight_seed"])
             for arm in study.arms:
                 out[f"{study_path}/{i}/{arm['arm_id']}"] = _fingerprint(
-                    flight.run(record, arm, seed), flight.run(record, arm, seed, metrics_only=True))
+                    flight.run(record, arm, seed), flight.run(record, arm, seed, metrics_only=True)
+                )
     with open(path, "w") as fh:
         json.dump(out, fh, indent=0, sort_keys=True)
     unequal = sum(not v["metrics_only_equal"] for v in out.values())
@@ -90,8 +93,9 @@ def compare(before_path: str, after_path: str) -> int:
     for key, a in before.items():
         b = after[key]
         diffs = [f"log.{s}" for s in a["log"] if a["log"][s] != b["log"][s]]
-        diffs += [f"{s}: {a['metrics'][s]} -> {b['metrics'][s]}" for s in a["metrics"]
-                  if a["metrics"][s] != b["metrics"][s]]
+        diffs += [
+            f"{s}: {a['metrics'][s]} -> {b['metrics'][s]}" for s in a["metrics"] if a["metrics"][s] != b["metrics"][s]
+        ]
         if diffs or a["outcome"] != b["outcome"]:
             moved += 1
             print(f"{key}: {a['outcome']} -> {b['outcome']}; " + "; ".join(diffs[:8]))

@@ -20,7 +20,7 @@ import time
 
 from study.encounter import engine
 from study.encounter.scenario import load_scenario
-from study.world import aircraft, guidance, sensor
+from study.world.flight import aircraft, guidance, sensor
 
 _clock = time.thread_time_ns
 _spent: collections.Counter = collections.Counter()
@@ -109,16 +109,20 @@ def main() -> None:
     def us(ns: float) -> float:
         return ns / 1e3 / frames
 
-    print(f"{sc.name}, {'full' if args.full else 'metrics-only'} log, SAA on, {frames} frames, {args.runs} runs; "
-          "us per frame, min / median")
+    print(
+        f"{sc.name}, {'full' if args.full else 'metrics-only'} log, SAA on, {frames} frames, {args.runs} runs; "
+        "us per frame, min / median"
+    )
     order = [part for _, _, part in PARTS]
     order = list(dict.fromkeys(order[:2] + ["JSBSim steps (bare)"] + order[2:] + ["frame loop, rest", "TOTAL"]))
     for part in order:
         values = bares if part == "JSBSim steps (bare)" else [r.get(part, 0) for r in runs]
         print(f"  {part:46s} {us(min(values)):7.1f} {us(statistics.median(values)):7.1f}")
     advance = [r["advance, both aircraft"] for r in runs]
-    print(f"  {'advance - bare':46s} {us(min(advance) - min(bares)):7.1f} "
-          f"{us(statistics.median(advance) - statistics.median(bares)):7.1f}")
+    print(
+        f"  {'advance - bare':46s} {us(min(advance) - min(bares)):7.1f} "
+        f"{us(statistics.median(advance) - statistics.median(bares)):7.1f}"
+    )
     ratio = statistics.median(r["TOTAL"] / b for r, b in zip(runs, bares, strict=True))
     print(f"  TOTAL / bare: {min(r['TOTAL'] for r in runs) / min(bares):.2f} (minima), {ratio:.2f} (median)")
 

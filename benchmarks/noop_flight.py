@@ -7,8 +7,14 @@ from __future__ import annotations
 
 from study.mc.flight import METRICS
 
-_FIXED = {"outcome": "completed", "nmac": False, "lowc": False, "maneuvered": False, "n_avoid_intervals": 0,
-          "n_switches": 0}
+_FIXED = {
+    "outcome": "completed",
+    "nmac": False,
+    "lowc": False,
+    "maneuvered": False,
+    "n_avoid_intervals": 0,
+    "n_switches": 0,
+}
 
 
 def fly(record: dict, arm: dict, seed: int) -> dict:

@@ -40,8 +40,11 @@ def closed(scenario: str, metrics_only: bool = False) -> dict:
     t0 = time.thread_time()
     result = run_encounter(sc, saa_enabled=True, **kwargs)
     cpu = time.thread_time() - t0
-    return {"cpu_s": cpu, "min_separation_m": float(result.metrics["min_separation_m"]),
-            "supported": supported or not metrics_only}
+    return {
+        "cpu_s": cpu,
+        "min_separation_m": float(result.metrics["min_separation_m"]),
+        "supported": supported or not metrics_only,
+    }
 
 
 def bare(scenario: str) -> dict:
@@ -108,25 +111,36 @@ def machinery(path: str, n_runs: int, worker_processes: int, threads: int, fligh
     def cluster():  # the runner's own local cluster (its Dask settings) where it has one
         if hasattr(runner, "local_cluster"):
             return runner.local_cluster(worker_processes, threads)
-        return LocalCluster(n_workers=worker_processes, threads_per_worker=threads, processes=True,
-                            host="127.0.0.1", dashboard_address=":0", silence_logs=40)
+        return LocalCluster(
+            n_workers=worker_processes,
+            threads_per_worker=threads,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=":0",
+            silence_logs=40,
+        )
 
     study = _study(path)
     n_enc = -(-n_runs // len(study.arms))
     study = dataclasses.replace(study, n_encounters=max(study.n_encounters, n_enc))
     with cluster() as c, Client(c) as client, tempfile.TemporaryDirectory() as d:
-        run_study(study, Path(d) / "warm.sqlite", client=client, max_encounters=threads, progress=False,
-                  flight=flight)
+        run_study(study, Path(d) / "warm.sqlite", client=client, max_encounters=threads, progress=False, flight=flight)
         rss0 = client.run(lambda: psutil.Process().memory_info().rss)
         main0 = _rss_mib()
         t0, w0 = time.process_time(), time.perf_counter()
-        run = run_study(study, Path(d) / "bench.sqlite", client=client, max_encounters=n_enc, progress=False,
-                        flight=flight)
+        run = run_study(
+            study, Path(d) / "bench.sqlite", client=client, max_encounters=n_enc, progress=False, flight=flight
+        )
         cpu, wall = time.process_time() - t0, time.perf_counter() - w0
         rss1 = client.run(lambda: psutil.Process().memory_info().rss)
     growth = [(rss1[k] - rss0[k]) / 2**20 for k in rss0 if k in rss1]
-    return {"runs": run.flown, "cpu_s": cpu, "wall_s": wall, "worker_rss_growth_mib": growth,
-            "main_rss_growth_mib": _rss_mib() - main0}
+    return {
+        "runs": run.flown,
+        "cpu_s": cpu,
+        "wall_s": wall,
+        "worker_rss_growth_mib": growth,
+        "main_rss_growth_mib": _rss_mib() - main0,
+    }
 
 
 HANDLERS = {"closed": closed, "bare": bare, "study_runs": study_runs, "machinery": machinery}

@@ -36,8 +36,9 @@ ENCOUNTER_PAGES = (
 )
 
 
-def encounter_figures(result_on: EncounterResult, result_off: EncounterResult | None = None
-                      ) -> list[tuple[str, Figure]]:
+def encounter_figures(
+    result_on: EncounterResult, result_off: EncounterResult | None = None
+) -> list[tuple[str, Figure]]:
     """All figures of the report, in page order, as ``(name, figure)``; names are ``ENCOUNTER_PAGES``."""
     return [
         ("summary", summary_figure(result_on, result_off)),
@@ -50,8 +51,9 @@ def encounter_figures(result_on: EncounterResult, result_off: EncounterResult | 
     ]
 
 
-def write_encounter_report(result_on: EncounterResult, result_off: EncounterResult | None, pdf_path,
-                           png_dir=None) -> list[Path]:
+def write_encounter_report(
+    result_on: EncounterResult, result_off: EncounterResult | None, pdf_path, png_dir=None
+) -> list[Path]:
     """Write the multi-page PDF and, if ``png_dir`` is given, one PNG per page (``NN_<page>.png``).
 
     ``result_on`` is the run drawn in full (normally SAA on); ``result_off`` the same encounter flown without SAA,
@@ -64,10 +66,12 @@ def write_encounter_report(result_on: EncounterResult, result_off: EncounterResu
 
 def add_report_arguments(parser) -> None:
     """Add ``--report PDF`` and ``--png-dir DIR`` to an argparse (sub-)parser."""
-    parser.add_argument("--report", metavar="PDF", default=None,
-                        help="write the encounter report (SAA on vs off) to this PDF")
-    parser.add_argument("--png-dir", metavar="DIR", default=None,
-                        help="also write one PNG per report page into this folder")
+    parser.add_argument(
+        "--report", metavar="PDF", default=None, help="write the encounter report (SAA on vs off) to this PDF"
+    )
+    parser.add_argument(
+        "--png-dir", metavar="DIR", default=None, help="also write one PNG per report page into this folder"
+    )
 
 
 def report_from_args(args, result_on, result_off=None, echo=print) -> list[Path]:

@@ -24,15 +24,24 @@ SNAPSHOT_COLOURS = ("#1b9e77", "#d95f02", "#7570b3", "#e7298a", "#66a61e", "#e6a
 @style.styled
 def envelope_figure(result, n_snapshots: int = 5):
     """The figure; lines carry gids ``envelope_L1`` .., ``q_track``, ``true_bearing``, ``fov``, ``forward``."""
-    fig = style.new_figure(f"{getattr(result.scenario, 'name', 'encounter')}: envelope evolution "
-                           "in the azimuth/elevation plane")
+    fig = style.new_figure(
+        f"{getattr(result.scenario, 'name', 'encounter')}: envelope evolution in the azimuth/elevation plane"
+    )
     plane, size = fig.subplots(1, 2, width_ratios=(2.1, 1.0))
     log = result.log
     draw_envelope_plane(plane, result, n_snapshots)
     draw_envelope_size(size, result)
     if not np.any(envelope_valid(log)):
-        plane.text(0.5, 0.5, "no envelope in this run (SAA off or intruder never detected)",
-                   transform=plane.transAxes, ha="center", va="center", fontsize=10, color="0.3")
+        plane.text(
+            0.5,
+            0.5,
+            "no envelope in this run (SAA off or intruder never detected)",
+            transform=plane.transAxes,
+            ha="center",
+            va="center",
+            fontsize=10,
+            color="0.3",
+        )
     return fig
 
 
@@ -52,13 +61,26 @@ def draw_envelope_plane(ax, result, n_snapshots: int = 5, legend_size: float = 7
         inside = "in" if shape.contains((0.0, 0.0)) else "out"
         name = f"L{j + 1}"
         kind = "O u S" if shape.has_ellipse else "O"
-        ax.plot(edge[:, 0], edge[:, 1], color=colour, lw=1.8, gid=f"envelope_{name}",
-                label=f"{name}  t = {snap.t_s:.1f} s, {snap.label} ({kind}; [0,0] {inside})")
+        ax.plot(
+            edge[:, 0],
+            edge[:, 1],
+            color=colour,
+            lw=1.8,
+            gid=f"envelope_{name}",
+            label=f"{name}  t = {snap.t_s:.1f} s, {snap.label} ({kind}; [0,0] {inside})",
+        )
         ax.fill(edge[:, 0], edge[:, 1], color=colour, alpha=0.04)
         centre = style.deg(shape.centre_rad)
         ax.plot([centre[0]], [centre[1]], "o", color=colour, ms=3)
-        ax.annotate(name, centre, textcoords="offset points", xytext=LABEL_OFFSETS[j % len(LABEL_OFFSETS)],
-                    color=colour, fontsize=8, fontweight="bold")
+        ax.annotate(
+            name,
+            centre,
+            textcoords="offset points",
+            xytext=LABEL_OFFSETS[j % len(LABEL_OFFSETS)],
+            color=colour,
+            fontsize=8,
+            fontweight="bold",
+        )
         qn = log.nearest_point_rad[snap.index]
         if np.all(np.isfinite(qn)):
             qn_deg = style.deg(np.asarray(qn, dtype=float))
@@ -78,14 +100,31 @@ def draw_envelope_plane(ax, result, n_snapshots: int = 5, legend_size: float = 7
 def draw_envelope_size(ax, result) -> None:
     log = result.log
     shade_avoidance(ax, log)
-    ax.plot(log.t_s, style.deg(np.asarray(log.envelope_radius_rad, dtype=float)), color="k", lw=1.5,
-            label="radius r", gid="radius")
-    ax.plot(log.t_s, style.deg(np.asarray(log.envelope_a_rad, dtype=float)), "--", color="#7570b3", lw=1.2,
-            label="semi-major axis a of S")
+    ax.plot(
+        log.t_s,
+        style.deg(np.asarray(log.envelope_radius_rad, dtype=float)),
+        color="k",
+        lw=1.5,
+        label="radius r",
+        gid="radius",
+    )
+    ax.plot(
+        log.t_s,
+        style.deg(np.asarray(log.envelope_a_rad, dtype=float)),
+        "--",
+        color="#7570b3",
+        lw=1.2,
+        label="semi-major axis a of S",
+    )
     r_th = getattr(getattr(result.scenario, "saa", None), "r_th_rad", None)
     if r_th is not None:
-        ax.axhline(math.degrees(r_th), color=style.NMAC_COLOUR, ls="-.", lw=1.0,
-                   label=f"trigger threshold r_th = {math.degrees(r_th):.1f} deg")
+        ax.axhline(
+            math.degrees(r_th),
+            color=style.NMAC_COLOUR,
+            ls="-.",
+            lw=1.0,
+            label=f"trigger threshold r_th = {math.degrees(r_th):.1f} deg",
+        )
     ax.set_xlabel("time (s)")
     ax.set_ylabel("envelope size (deg)")
     ax.set_title("envelope size", fontsize=9)

@@ -52,20 +52,33 @@ def verdict_figure(table: pd.DataFrame, thresholds: dict[str, str], info: dict):
     header = ["arm", "P(NMAC)", "risk ratio vs unequipped", "ratio vs paper (paired)", "miss p50 (m)", "verdict"]
     rows, colours = [], []
     for _, r in table.iterrows():
-        rows.append([r.arm, _fmt_ci(r.p_nmac, r.p_nmac_lo, r.p_nmac_hi),
-                     _fmt_ci(r.rr_unequipped, r.rr_unequipped_lo, r.rr_unequipped_hi),
-                     _fmt_ci(r.rr_reference, r.rr_reference_lo, r.rr_reference_hi), f"{r.min_sep_p50_m:.0f}",
-                     r.verdict])
+        rows.append(
+            [
+                r.arm,
+                _fmt_ci(r.p_nmac, r.p_nmac_lo, r.p_nmac_hi),
+                _fmt_ci(r.rr_unequipped, r.rr_unequipped_lo, r.rr_unequipped_hi),
+                _fmt_ci(r.rr_reference, r.rr_reference_lo, r.rr_reference_hi),
+                f"{r.min_sep_p50_m:.0f}",
+                r.verdict,
+            ]
+        )
         colours.append(["white"] * 5 + [VERDICT_COLOURS.get(r.verdict, "white")])
-    tab = ax_table.table(cellText=rows, colLabels=header, cellColours=colours, loc="upper center",
-                         colWidths=[0.34, 0.14, 0.17, 0.17, 0.08, 0.08])
+    tab = ax_table.table(
+        cellText=rows,
+        colLabels=header,
+        cellColours=colours,
+        loc="upper center",
+        colWidths=[0.34, 0.14, 0.17, 0.17, 0.08, 0.08],
+    )
     tab.auto_set_font_size(False)
     tab.set_fontsize(6.5 if len(rows) > 25 else 7.5)
     tab.scale(1.0, 0.92 if len(rows) > 25 else 1.15)
     lines = ["Thresholds along the numeric dimensions (from the paper's value outwards):"]
     lines += [f"  {d}: {t}" for d, t in sorted(thresholds.items())]
-    lines.append("Verdicts (95 % intervals, threatening encounters): breaks = risk ratio interval reaches 1; degrades "
-                 "= significantly worse than the paper arm; holds = otherwise; n/a = no unequipped NMAC in that world.")
+    lines.append(
+        "Verdicts (95 % intervals, threatening encounters): breaks = risk ratio interval reaches 1; degrades "
+        "= significantly worse than the paper arm; holds = otherwise; n/a = no unequipped NMAC in that world."
+    )
     ax_text.text(0.0, 1.0, "\n".join(lines), va="top", ha="left", fontsize=7.5, family="monospace", wrap=True)
     return fig
 
@@ -75,8 +88,9 @@ def dimension_figure(dimension: str, table: pd.DataFrame, df: pd.DataFrame, refe
     fig = style.new_figure(f"Stress dimension: {dimension}")
     ax_rr, ax_sep = fig.subplots(1, 2)
     rows = table[(table.dimension == dimension) | (table.arm == reference_arm)]
-    rows = rows.assign(order=[(-math.inf if a == reference_arm else v) for a, v in zip(rows.arm, rows.value_number,
-                                                                                          strict=True)])
+    rows = rows.assign(
+        order=[(-math.inf if a == reference_arm else v) for a, v in zip(rows.arm, rows.value_number, strict=True)]
+    )
     rows = rows.sort_values(["order", "value"], na_position="last")
     labels = [("paper (reference)" if a == reference_arm else v) for a, v in zip(rows.arm, rows.value, strict=True)]
     y = np.arange(len(rows))
@@ -84,8 +98,15 @@ def dimension_figure(dimension: str, table: pd.DataFrame, df: pd.DataFrame, refe
         colour = VERDICT_COLOURS.get(r.verdict, "k")
         if not math.isnan(r.rr_unequipped):
             hi = min(r.rr_unequipped_hi, 3.0)
-            ax_rr.errorbar(r.rr_unequipped, k, xerr=[[r.rr_unequipped - r.rr_unequipped_lo], [hi - r.rr_unequipped]],
-                           fmt="o", color=colour, capsize=3, gid=f"rr_{r.arm_id}")
+            ax_rr.errorbar(
+                r.rr_unequipped,
+                k,
+                xerr=[[r.rr_unequipped - r.rr_unequipped_lo], [hi - r.rr_unequipped]],
+                fmt="o",
+                color=colour,
+                capsize=3,
+                gid=f"rr_{r.arm_id}",
+            )
         ax_rr.text(3.02, k, r.verdict, va="center", fontsize=7, color=colour)
     ax_rr.axvline(1.0, color="0.3", ls="--", lw=1)
     ax_rr.set_yticks(y, labels)
@@ -114,8 +135,10 @@ def host_speed_figure(df: pd.DataFrame, reference_id: int, bins_m_s=(17.0, 20.0,
     threat = df[(df.status == "ok") & df.threatening.astype(bool)]
     speed = threat["geometry.host_airspeed_m_s"].astype(float)
     centres = [(a + b) / 2 for a, b in zip(bins_m_s, bins_m_s[1:], strict=False)]
-    for arm_id, label, colour, dx in ((0, "unequipped", style.HOST_OFF, -0.3), (reference_id, "paper", style.HOST_ON,
-                                                                              0.3)):
+    for arm_id, label, colour, dx in (
+        (0, "unequipped", style.HOST_OFF, -0.3),
+        (reference_id, "paper", style.HOST_ON, 0.3),
+    ):
         rates, los, his = [], [], []
         for a, b in zip(bins_m_s, bins_m_s[1:], strict=False):
             sel = threat[(threat.arm_id == arm_id) & (speed >= a) & (speed < b if b < bins_m_s[-1] else speed <= b)]
@@ -123,8 +146,16 @@ def host_speed_figure(df: pd.DataFrame, reference_id: int, bins_m_s=(17.0, 20.0,
             lo, hi = wilson_interval(k, n)
             rate = k / n if n else math.nan
             rates.append(rate), los.append(rate - lo if n else 0), his.append(hi - rate if n else 0)
-        ax.errorbar(np.array(centres) + dx, rates, yerr=[los, his], fmt="o-", color=colour, capsize=3, label=label,
-                    gid=f"speed_{label}")
+        ax.errorbar(
+            np.array(centres) + dx,
+            rates,
+            yerr=[los, his],
+            fmt="o-",
+            color=colour,
+            capsize=3,
+            label=label,
+            gid=f"speed_{label}",
+        )
     ax.set_xticks(centres, [f"{a:g}-{b:g}" for a, b in zip(bins_m_s, bins_m_s[1:], strict=False)])
     ax.set_xlabel("host airspeed bin (m/s)")
     ax.set_ylabel("P(NMAC), Wilson 95 % interval")
@@ -150,15 +181,21 @@ def violations_figure(df: pd.DataFrame, table: pd.DataFrame):
             sel = threat.arm_id == r.arm_id
             x = float(np.nanmedian(values[sel])) if sel.any() else math.nan
             ax.scatter(x, r.min_sep_p50_m, color=VERDICT_COLOURS.get(r.verdict, "k"), s=18, gid=f"v_{key}_{r.arm_id}")
-            ax.annotate(r.arm.split(":")[0] if ":" in r.arm else r.arm, (x, r.min_sep_p50_m), fontsize=5.5,
-                        xytext=(2, 2), textcoords="offset points")
+            ax.annotate(
+                r.arm.split(":")[0] if ":" in r.arm else r.arm,
+                (x, r.min_sep_p50_m),
+                fontsize=5.5,
+                xytext=(2, 2),
+                textcoords="offset points",
+            )
         ax.set_xlabel(label)
         ax.set_ylabel("median miss distance (m)")
     return fig
 
 
-def stress_figures(df: pd.DataFrame, table: pd.DataFrame, thresholds: dict[str, str], info: dict,
-                   reflown: Sequence = ()) -> list:
+def stress_figures(
+    df: pd.DataFrame, table: pd.DataFrame, thresholds: dict[str, str], info: dict, reflown: Sequence = ()
+) -> list:
     from study.mc.stress import REFERENCE
 
     reference = table[table.arm == REFERENCE]

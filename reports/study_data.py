@@ -79,5 +79,11 @@ def outcome_class(df: pd.DataFrame) -> pd.Series:
 
 def first_detection(df: pd.DataFrame) -> pd.Series:
     """The stored ``first_detection_s`` of each run (NaN: never detected, a failed run, or an older store)."""
-    return pd.Series([json.loads(s).get("first_detection_s", float("nan")) if isinstance(s, str) else float("nan")
-                      for s in df["metrics_json"]], index=df.index, dtype=float)
+    return pd.Series(
+        [
+            json.loads(s).get("first_detection_s", float("nan")) if isinstance(s, str) else float("nan")
+            for s in df["metrics_json"]
+        ],
+        index=df.index,
+        dtype=float,
+    )

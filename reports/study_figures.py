@@ -23,6 +23,8 @@ OUTCOME_STYLE = {  # class -> (marker, colour)
     "well clear": ("o", "#2e8b57"),
     "failed": ("s", "k"),
 }
+
+
 def confidence_note(confidence: float) -> str:
     return f"error bars: {confidence:.0%} intervals (Wilson for rates, paired score for the risk ratio)"
 
@@ -57,24 +59,44 @@ def _ratio_text(row) -> str:
 
 def summary_rows(summary: pd.DataFrame) -> tuple[list[str], list[list[str]], list[str]]:
     """Header, rows and footnotes (risk-ratio notes) of the study summary table."""
-    header = ["arm", "runs\n(failed)", "P(NMAC)\nthreatening", "risk ratio\nvs unequipped", "LoWC rate\nthreatening",
-              "manoeuvre rate\nnon-threatening", "min separation (m)\nmedian [p05, p95]"]
+    header = [
+        "arm",
+        "runs\n(failed)",
+        "P(NMAC)\nthreatening",
+        "risk ratio\nvs unequipped",
+        "LoWC rate\nthreatening",
+        "manoeuvre rate\nnon-threatening",
+        "min separation (m)\nmedian [p05, p95]",
+    ]
     rows, notes = [], []
     for _, r in summary.iterrows():
-        sep = (f"{r['min_separation_m_p50']:.0f} [{r['min_separation_m_p05']:.0f}, {r['min_separation_m_p95']:.0f}]"
-               if r["min_separation_m_n"] else "\u2014")
+        sep = (
+            f"{r['min_separation_m_p50']:.0f} [{r['min_separation_m_p05']:.0f}, {r['min_separation_m_p95']:.0f}]"
+            if r["min_separation_m_n"]
+            else "\u2014"
+        )
         ratio = _ratio_text(r)
         if isinstance(r.get("risk_ratio_note"), str) and r["risk_ratio_note"] and int(r["arm_id"]) != 0:
             notes.append(f"[{len(notes) + 1}] {r['arm']}: {r['risk_ratio_note']}")
             ratio += f" [{len(notes)}]"
-        rows.append([str(r["arm"]), f"{int(r['runs'])} ({int(r['failed'])})", _rate_text(r, "nmac"), ratio,
-                     _rate_text(r, "lowc"), _rate_text(r, "false_maneuver"), sep])
+        rows.append(
+            [
+                str(r["arm"]),
+                f"{int(r['runs'])} ({int(r['failed'])})",
+                _rate_text(r, "nmac"),
+                ratio,
+                _rate_text(r, "lowc"),
+                _rate_text(r, "false_maneuver"),
+                sep,
+            ]
+        )
     return header, rows, notes
 
 
 @style.styled
-def study_summary_figure(summary: pd.DataFrame, study_info: dict | None = None, max_rows: int = 24,
-                         confidence: float = 0.95):
+def study_summary_figure(
+    summary: pd.DataFrame, study_info: dict | None = None, max_rows: int = 24, confidence: float = 0.95
+):
     """The per-arm table with intervals; study name, seed and software underneath."""
     info = study_info or {}
     name = info.get("name", "")
@@ -83,15 +105,22 @@ def study_summary_figure(summary: pd.DataFrame, study_info: dict | None = None, 
     ax.axis("off")
     header, rows, notes = summary_rows(summary)
     shown = rows[:max_rows]
-    table = ax.table(cellText=shown, colLabels=header, loc="upper center", cellLoc="center",
-                     colWidths=[0.16, 0.07, 0.16, 0.15, 0.16, 0.16, 0.12])
+    table = ax.table(
+        cellText=shown,
+        colLabels=header,
+        loc="upper center",
+        cellLoc="center",
+        colWidths=[0.16, 0.07, 0.16, 0.15, 0.16, 0.16, 0.12],
+    )
     style.style_table(table, fontsize=7.5, row_scale=1.5, header_scale=1.6)
     lines = []
     if info:
         lines.append(", ".join(f"{k}: {v}" for k, v in info.items() if k != "name"))
-    lines.append("P(NMAC), LoWC: over threatening encounters flown ok; manoeuvre rate: over non-threatening "
-                 f"encounters (any SAA manoeuvre = a false manoeuvre). Intervals {confidence:.0%}: Wilson for rates, "
-                 "paired score interval (Tang et al. 2003) for the risk ratio.")
+    lines.append(
+        "P(NMAC), LoWC: over threatening encounters flown ok; manoeuvre rate: over non-threatening "
+        f"encounters (any SAA manoeuvre = a false manoeuvre). Intervals {confidence:.0%}: Wilson for rates, "
+        "paired score interval (Tang et al. 2003) for the risk ratio."
+    )
     if len(rows) > max_rows:
         lines.append(f"({len(rows) - max_rows} more arms not shown in this table; see the plots)")
     lines += notes
@@ -119,11 +148,24 @@ def separation_cdf_figure(df: pd.DataFrame, threatening_only: bool = True):
         if x.size == 0:
             continue
         ls = "--" if not arm.saa_enabled else "-"
-        ax.step(np.concatenate([[0.0], x]), np.concatenate([[0.0], y]), where="post", ls=ls, lw=1.6,
-                color=colours[arm.arm_id], label=f"{arm.name} (n = {x.size})", gid=f"cdf_arm{arm.arm_id}")
+        ax.step(
+            np.concatenate([[0.0], x]),
+            np.concatenate([[0.0], y]),
+            where="post",
+            ls=ls,
+            lw=1.6,
+            color=colours[arm.arm_id],
+            label=f"{arm.name} (n = {x.size})",
+            gid=f"cdf_arm{arm.arm_id}",
+        )
     ax.axvline(m.NMAC_HORIZONTAL_M, color=style.NMAC_COLOUR, ls="-.", lw=1.0, label="500 ft (NMAC horizontal)")
-    ax.axvline(m.WELL_CLEAR_HORIZONTAL_M, color=style.WELL_CLEAR_COLOUR, ls="-.", lw=1.0,
-               label="2000 ft (well-clear horizontal)")
+    ax.axvline(
+        m.WELL_CLEAR_HORIZONTAL_M,
+        color=style.WELL_CLEAR_COLOUR,
+        ls="-.",
+        lw=1.0,
+        label="2000 ft (well-clear horizontal)",
+    )
     ax.set_xlim(left=0.0)
     ax.set_ylim(0.0, 1.02)
     ax.set_xlabel("minimum 3-D separation (m)")
@@ -138,8 +180,9 @@ def _errorbar_h(ax, y, value, lo, hi, colour, gid=None):
     bars = ax.errorbar([value], [y], xerr=[[lo_err], [hi_err]], fmt="o", color=colour, capsize=3, ms=5)
     bars.lines[0].set_gid(gid)  # the data line only (caps and bars are separate artists)
     if not math.isfinite(hi):
-        ax.annotate("upper limit unbounded", (value, y), textcoords="offset points", xytext=(6, 4), fontsize=7,
-                    color=colour)
+        ax.annotate(
+            "upper limit unbounded", (value, y), textcoords="offset points", xytext=(6, 4), fontsize=7, color=colour
+        )
 
 
 @style.styled
@@ -149,19 +192,31 @@ def arm_rates_figure(summary: pd.DataFrame, confidence: float = 0.95):
     axes = fig.subplots(2, 2, sharey=True).ravel()
     colours = arm_colours(summary["arm_id"])
     names = list(summary["arm"])
-    panels = (("risk_ratio", "risk ratio vs unequipped (paired)"), ("nmac", "P(NMAC), threatening"),
-              ("lowc", "loss-of-well-clear rate, threatening"), ("false_maneuver", "manoeuvre rate, non-threatening"))
+    panels = (
+        ("risk_ratio", "risk ratio vs unequipped (paired)"),
+        ("nmac", "P(NMAC), threatening"),
+        ("lowc", "loss-of-well-clear rate, threatening"),
+        ("false_maneuver", "manoeuvre rate, non-threatening"),
+    )
     for ax, (key, title) in zip(axes, panels, strict=True):
         for y, (_, r) in enumerate(summary.iterrows()):
             colour = colours[int(r["arm_id"])]
             if key == "risk_ratio":
                 if int(r["arm_id"]) == 0 or not math.isfinite(r["risk_ratio"]):
                     continue
-                _errorbar_h(ax, y, r["risk_ratio"], r["risk_ratio_lo"], r["risk_ratio_hi"], colour,
-                            gid=f"risk_ratio_arm{int(r['arm_id'])}")
+                _errorbar_h(
+                    ax,
+                    y,
+                    r["risk_ratio"],
+                    r["risk_ratio_lo"],
+                    r["risk_ratio_hi"],
+                    colour,
+                    gid=f"risk_ratio_arm{int(r['arm_id'])}",
+                )
             elif int(r[f"{key}_n"]) > 0:
-                _errorbar_h(ax, y, r[f"{key}_rate"], r[f"{key}_lo"], r[f"{key}_hi"], colour,
-                            gid=f"{key}_arm{int(r['arm_id'])}")
+                _errorbar_h(
+                    ax, y, r[f"{key}_rate"], r[f"{key}_lo"], r[f"{key}_hi"], colour, gid=f"{key}_arm{int(r['arm_id'])}"
+                )
         if key == "risk_ratio":
             ax.axvline(1.0, color="0.4", ls="--", lw=1.0, label="no benefit (1)")
             his = summary.loc[summary["arm_id"] != 0, "risk_ratio_hi"].astype(float)
@@ -214,15 +269,24 @@ def sensitivity_figure(summary: pd.DataFrame, sweep, confidence: float = 0.95):
     ref = by_arm.loc[0] if 0 in by_arm.index else None
     for ax, (key, title) in zip(axes, SENSITIVITY_PANELS, strict=True):
         for j, label in enumerate(series):
-            pts = sorted((x, arm_id) for x, arm_id, s in zip(xs, sweep.arm_ids, sweep.series, strict=True)
-                         if s == label)
+            pts = sorted(
+                (x, arm_id) for x, arm_id, s in zip(xs, sweep.arm_ids, sweep.series, strict=True) if s == label
+            )
             vals = np.array([_panel_values(by_arm.loc[a], key) for _, a in pts], dtype=float)
             x = np.array([p[0] for p in pts])
             mid, lo, hi = vals[:, 0], vals[:, 1], vals[:, 2]
             hi_plot = np.where(np.isfinite(hi), hi, mid)
             err = np.vstack([np.maximum(mid - lo, 0), np.maximum(hi_plot - mid, 0)])
-            bars = ax.errorbar(x, mid, yerr=np.nan_to_num(err), fmt="-o", color=cmap(j % 10), capsize=3, ms=4,
-                               label=label if len(series) > 1 else None)
+            bars = ax.errorbar(
+                x,
+                mid,
+                yerr=np.nan_to_num(err),
+                fmt="-o",
+                color=cmap(j % 10),
+                capsize=3,
+                ms=4,
+                label=label if len(series) > 1 else None,
+            )
             bars.lines[0].set_gid(f"sens_{key}_{j}")
         if ref is not None and key != "risk_ratio":
             v = _panel_values(ref, key)[0]
@@ -244,8 +308,10 @@ def sensitivity_figure(summary: pd.DataFrame, sweep, confidence: float = 0.95):
 
 
 def sensitivity_figures(summary: pd.DataFrame, df: pd.DataFrame, confidence: float = 0.95) -> list:
-    return [(f"sensitivity_{s.parameter}", sensitivity_figure(summary, s, confidence))
-            for s in swept_parameters(arms_of(df))]
+    return [
+        (f"sensitivity_{s.parameter}", sensitivity_figure(summary, s, confidence))
+        for s in swept_parameters(arms_of(df))
+    ]
 
 
 FAILURE_X = ("geometry.approach_bearing_rad", "approach bearing (deg, + right)")
@@ -273,12 +339,21 @@ def failure_map_figure(df: pd.DataFrame, arms, page_label: str = ""):
             for is_threat in (True, False):
                 pick = sel & (classes == cls) & (threat == is_threat)
                 if pick.any():
-                    ax.scatter(x_all[pick], y_all[pick], marker=marker, s=28 if cls == "NMAC" else 20,
-                               facecolors=colour if is_threat else "none", edgecolors=colour, linewidths=1.0,
-                               gid=f"failure_{arm.arm_id}_{cls}_{'t' if is_threat else 'n'}")
+                    ax.scatter(
+                        x_all[pick],
+                        y_all[pick],
+                        marker=marker,
+                        s=28 if cls == "NMAC" else 20,
+                        facecolors=colour if is_threat else "none",
+                        edgecolors=colour,
+                        linewidths=1.0,
+                        gid=f"failure_{arm.arm_id}_{cls}_{'t' if is_threat else 'n'}",
+                    )
         ax.set_title(f"{arm.name}\n{', '.join(counts)}", fontsize=8)
-    handles = [Line2D([], [], ls="none", marker=OUTCOME_STYLE[c][0], color=OUTCOME_STYLE[c][1], label=c)
-               for c in OUTCOME_CLASSES]
+    handles = [
+        Line2D([], [], ls="none", marker=OUTCOME_STYLE[c][0], color=OUTCOME_STYLE[c][1], label=c)
+        for c in OUTCOME_CLASSES
+    ]
     handles.append(Line2D([], [], ls="none", marker="o", mfc="none", color="0.3", label="hollow: non-threatening"))
     fig.legend(handles=handles, loc="outside right upper", fontsize=8)
     for ax in axes[n:]:
@@ -288,9 +363,12 @@ def failure_map_figure(df: pd.DataFrame, arms, page_label: str = ""):
             ax.set_xlabel(FAILURE_X[1])
         if ax.get_subplotspec().is_first_col():
             ax.set_ylabel(FAILURE_Y[1])
-    style.footnote(fig, "approach bearing: direction the intruder closes from, relative to the host's heading. "
-                   "Filled: threatening encounters; hollow: non-threatening (wide miss by design). "
-             "NMAC = 500 ft / 100 ft, LoWC = 2000 ft / 250 ft at the same time.")
+    style.footnote(
+        fig,
+        "approach bearing: direction the intruder closes from, relative to the host's heading. "
+        "Filled: threatening encounters; hollow: non-threatening (wide miss by design). "
+        "NMAC = 500 ft / 100 ft, LoWC = 2000 ft / 250 ft at the same time.",
+    )
     return fig
 
 
@@ -298,7 +376,7 @@ def failure_map_figures(df: pd.DataFrame, per_page: int = 6) -> list:
     if FAILURE_X[0] not in df or FAILURE_Y[0] not in df:
         return []
     arms = arms_of(df)
-    pages = [arms[i:i + per_page] for i in range(0, len(arms), per_page)]
+    pages = [arms[i : i + per_page] for i in range(0, len(arms), per_page)]
     out = []
     for k, group in enumerate(pages, start=1):
         label = f"({k}/{len(pages)})" if len(pages) > 1 else ""

@@ -59,16 +59,21 @@ def study_info(results_sqlite_path) -> dict:
         identities = stored_identities(results_sqlite_path)
     except Exception:  # a results file without the study table still gets its report
         return {}
-    keys = (("name", "name"), ("study_seed", "study seed"), ("software_version", "software"),
-            ("created_utc", "created"))
+    keys = (
+        ("name", "name"),
+        ("study_seed", "study seed"),
+        ("software_version", "software"),
+        ("created_utc", "created"),
+    )
     info = {label: stored[k] for k, label in keys if k in stored}
     if len(identities) > 1:
         info.update({f"code {k}": ident for k, ident in enumerate(identities, start=1)})
     return info
 
 
-def study_figures(df: pd.DataFrame, summary: pd.DataFrame, reflown=None, info: dict | None = None,
-                  confidence: float = 0.95) -> list[tuple[str, Figure]]:
+def study_figures(
+    df: pd.DataFrame, summary: pd.DataFrame, reflown=None, info: dict | None = None, confidence: float = 0.95
+) -> list[tuple[str, Figure]]:
     """All pages of the study report as ``(name, figure)``, from the results frame and its summary.
 
     ``confidence`` only labels the intervals: it must be the one ``summary`` was computed with.
@@ -87,8 +92,9 @@ def study_figures(df: pd.DataFrame, summary: pd.DataFrame, reflown=None, info: d
     return figures
 
 
-def encounter_set_figures(df: pd.DataFrame, summary: pd.DataFrame, reflown=None, info: dict | None = None,
-                          confidence: float = 0.95) -> list[tuple[str, Figure]]:
+def encounter_set_figures(
+    df: pd.DataFrame, summary: pd.DataFrame, reflown=None, info: dict | None = None, confidence: float = 0.95
+) -> list[tuple[str, Figure]]:
     """The pages of a weighted encounter-set study (``reports.encounter_set_figures``), then the separation CDF and
     the re-flown worst encounters."""
     from reports.encounter_set_figures import geometry_figure, risk_ratio_figure, weighted_summary_figure

@@ -64,8 +64,9 @@ def new_figure(title: str | None = None, size_in: tuple[float, float] = PAGE_SIZ
     return fig
 
 
-def style_table(table, fontsize: float = 8, header_rows: int = 1, row_scale: float = 1.0,
-                header_scale: float = 1.0) -> None:
+def style_table(
+    table, fontsize: float = 8, header_rows: int = 1, row_scale: float = 1.0, header_scale: float = 1.0
+) -> None:
     """The house look of a matplotlib table: grey rules, a bold blue-grey header (made taller by header_scale)."""
     table.auto_set_font_size(False)
     table.set_fontsize(fontsize)

@@ -52,9 +52,11 @@ def metric_table_rows(result_on, result_off=None) -> tuple[list[str], list[list[
 
 def _aircraft_text(init) -> str:
     n, e, d = init.position_ned_m
-    return (f"{init.aircraft}: N {n:.0f} m, E {e:.0f} m, altitude {-d:.0f} m;\n"
-            f"heading {math.degrees(init.heading_rad):.0f} deg, climb {math.degrees(init.flight_path_rad):.1f} deg, "
-            f"airspeed {init.airspeed_m_s:.1f} m/s")
+    return (
+        f"{init.aircraft}: N {n:.0f} m, E {e:.0f} m, altitude {-d:.0f} m;\n"
+        f"heading {math.degrees(init.heading_rad):.0f} deg, climb {math.degrees(init.flight_path_rad):.1f} deg, "
+        f"airspeed {init.airspeed_m_s:.1f} m/s"
+    )
 
 
 def scenario_rows(scenario) -> list[list[str]]:
@@ -74,13 +76,28 @@ def scenario_rows(scenario) -> list[list[str]]:
     add("duration, seed", lambda: f"{scenario.duration_s:.0f} s, seed {scenario.seed}")
     add("host", lambda: _aircraft_text(scenario.host))
     add("intruder", lambda: _aircraft_text(scenario.intruder) + f", span {scenario.intruder_span_m:.1f} m")
-    add("camera", lambda: (f"{sensor.width_px} x {sensor.height_px} px, {math.degrees(sensor.hfov_rad):.0f} x "
-                           f"{math.degrees(sensor.vfov_rad):.0f} deg, {sensor.frame_rate_hz:g} Hz"))
-    add("envelope", lambda: (f"r0 {saa.r0_rad:.3f} rad, r_th {saa.r_th_rad:.3f} rad, eps0 {saa.eps0_rad:.3f} rad/update"
-                             f",\neps1 {saa.eps1_rad_s:.2f} rad/s, alpha {saa.alpha_s:.2f} s"))
-    add("servoing", lambda: (f"lambda1 {saa.lambda1_1_s:.3f} 1/s, lambda2 {saa.lambda2_1_s:.3f} 1/s, "
-                             f"d_min {saa.d_min_m:.0f} m,\nrate limits {math.degrees(saa.pitch_rate_limit_rad_s):.0f}"
-                             f" / {math.degrees(saa.yaw_rate_limit_rad_s):.0f} deg/s (pitch / yaw)"))
+    add(
+        "camera",
+        lambda: (
+            f"{sensor.width_px} x {sensor.height_px} px, {math.degrees(sensor.hfov_rad):.0f} x "
+            f"{math.degrees(sensor.vfov_rad):.0f} deg, {sensor.frame_rate_hz:g} Hz"
+        ),
+    )
+    add(
+        "envelope",
+        lambda: (
+            f"r0 {saa.r0_rad:.3f} rad, r_th {saa.r_th_rad:.3f} rad, eps0 {saa.eps0_rad:.3f} rad/update"
+            f",\neps1 {saa.eps1_rad_s:.2f} rad/s, alpha {saa.alpha_s:.2f} s"
+        ),
+    )
+    add(
+        "servoing",
+        lambda: (
+            f"lambda1 {saa.lambda1_1_s:.3f} 1/s, lambda2 {saa.lambda2_1_s:.3f} 1/s, "
+            f"d_min {saa.d_min_m:.0f} m,\nrate limits {math.degrees(saa.pitch_rate_limit_rad_s):.0f}"
+            f" / {math.degrees(saa.yaw_rate_limit_rad_s):.0f} deg/s (pitch / yaw)"
+        ),
+    )
     return rows
 
 
@@ -93,8 +110,13 @@ def summary_figure(result_on, result_off=None):
     for ax in (left, right):
         ax.axis("off")
     header, rows = metric_table_rows(result_on, result_off)
-    t = left.table(cellText=rows, colLabels=header, loc="upper center", cellLoc="center",
-                   colWidths=[0.56] + [0.22] * (len(header) - 1))
+    t = left.table(
+        cellText=rows,
+        colLabels=header,
+        loc="upper center",
+        cellLoc="center",
+        colWidths=[0.56] + [0.22] * (len(header) - 1),
+    )
     t.scale(1.0, 1.35)
     style.style_table(t)
     for r in range(1, len(rows) + 1):
@@ -102,8 +124,9 @@ def summary_figure(result_on, result_off=None):
     left.set_title("metrics", loc="left")
     srows = scenario_rows(result_on.scenario)
     if srows:
-        st = right.table(cellText=srows, colLabels=["input", "value"], loc="upper center", cellLoc="left",
-                         colWidths=[0.2, 0.8])
+        st = right.table(
+            cellText=srows, colLabels=["input", "value"], loc="upper center", cellLoc="left", colWidths=[0.2, 0.8]
+        )
         style.style_table(st)
         base = st[0, 0].get_height()
         for r, row in enumerate(srows, start=1):

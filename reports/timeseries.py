@@ -24,8 +24,9 @@ def _finite(x) -> bool:
 def shade_avoidance(ax, log, label: bool = True) -> None:
     """Shade the intervals during which the SAA flew its own commands."""
     for j, (start, stop) in enumerate(m.avoidance_intervals(log.t_s, log.saa_active)):
-        ax.axvspan(start, stop, color=style.AVOID_SHADE, alpha=0.45, lw=0,
-                   label="SAA active" if (label and j == 0) else None)
+        ax.axvspan(
+            start, stop, color=style.AVOID_SHADE, alpha=0.45, lw=0, label="SAA active" if (label and j == 0) else None
+        )
 
 
 def _on_off(result) -> str:
@@ -37,26 +38,57 @@ def draw_separation(top, result_on, result_off=None, legend_size=None) -> None:
     log = result_on.log
     shade_avoidance(top, log)
     if result_off is not None:
-        top.plot(result_off.log.t_s, separation_m(result_off.log), "--", color=style.HOST_OFF,
-                 label=f"3-D separation, {_on_off(result_off)}", gid="separation_off")
+        top.plot(
+            result_off.log.t_s,
+            separation_m(result_off.log),
+            "--",
+            color=style.HOST_OFF,
+            label=f"3-D separation, {_on_off(result_off)}",
+            gid="separation_off",
+        )
     horiz, _ = horizontal_vertical_separation_m(log)
-    top.plot(log.t_s, separation_m(log), color=style.HOST_ON, lw=2.0, label=f"3-D separation, {_on_off(result_on)}",
-             gid="separation_on")
+    top.plot(
+        log.t_s,
+        separation_m(log),
+        color=style.HOST_ON,
+        lw=2.0,
+        label=f"3-D separation, {_on_off(result_on)}",
+        gid="separation_on",
+    )
     top.plot(log.t_s, horiz, ":", color=style.HOST_ON, lw=1.0, label=f"horizontal separation, {_on_off(result_on)}")
-    top.axhline(m.NMAC_HORIZONTAL_M, color=style.NMAC_COLOUR, lw=1.0, ls="-.",
-                label=f"NMAC horizontal limit ({m.NMAC_HORIZONTAL_M:.0f} m = 500 ft)")
-    top.axhline(m.WELL_CLEAR_HORIZONTAL_M, color=style.WELL_CLEAR_COLOUR, lw=1.0, ls="-.",
-                label=f"well-clear horizontal limit ({m.WELL_CLEAR_HORIZONTAL_M:.0f} m = 2000 ft)")
+    top.axhline(
+        m.NMAC_HORIZONTAL_M,
+        color=style.NMAC_COLOUR,
+        lw=1.0,
+        ls="-.",
+        label=f"NMAC horizontal limit ({m.NMAC_HORIZONTAL_M:.0f} m = 500 ft)",
+    )
+    top.axhline(
+        m.WELL_CLEAR_HORIZONTAL_M,
+        color=style.WELL_CLEAR_COLOUR,
+        lw=1.0,
+        ls="-.",
+        label=f"well-clear horizontal limit ({m.WELL_CLEAR_HORIZONTAL_M:.0f} m = 2000 ft)",
+    )
     d_min, t_min = result_on.metrics.get("min_separation_m"), result_on.metrics.get("t_min_s")
     if _finite(d_min) and _finite(t_min):
-        top.plot([t_min], [d_min], "v", color="k", ms=8, gid="min_marker",
-                 label=f"minimum {d_min:.1f} m at {t_min:.1f} s")
+        top.plot(
+            [t_min], [d_min], "v", color="k", ms=8, gid="min_marker", label=f"minimum {d_min:.1f} m at {t_min:.1f} s"
+        )
         top.annotate(f"{d_min:.1f} m", (t_min, d_min), textcoords="offset points", xytext=(8, 8), fontsize=8)
     if result_off is not None:
         d_off, t_off = result_off.metrics.get("min_separation_m"), result_off.metrics.get("t_min_s")
         if _finite(d_off) and _finite(t_off):
-            top.plot([t_off], [d_off], "v", color=style.HOST_OFF, ms=7, mfc="none", gid="min_marker_off",
-                     label=f"minimum {_on_off(result_off)} {d_off:.1f} m")
+            top.plot(
+                [t_off],
+                [d_off],
+                "v",
+                color=style.HOST_OFF,
+                ms=7,
+                mfc="none",
+                gid="min_marker_off",
+                label=f"minimum {_on_off(result_off)} {d_off:.1f} m",
+            )
     top.set_ylim(bottom=0.0)
     top.set_ylabel("separation (m)")
     top.set_xlabel("time (s)")
@@ -71,10 +103,20 @@ def draw_vertical_separation(ax, result_on, result_off=None) -> None:
         _, vert_off = horizontal_vertical_separation_m(result_off.log)
         ax.plot(result_off.log.t_s, vert_off, "--", color=style.HOST_OFF, label=_on_off(result_off))
     ax.plot(log.t_s, vert, color=style.HOST_ON, lw=1.6, label=_on_off(result_on))
-    ax.axhline(m.NMAC_VERTICAL_M, color=style.NMAC_COLOUR, lw=1.0, ls="-.",
-               label=f"NMAC vertical limit ({m.NMAC_VERTICAL_M:.1f} m = 100 ft)")
-    ax.axhline(m.WELL_CLEAR_VERTICAL_M, color=style.WELL_CLEAR_COLOUR, lw=1.0, ls="-.",
-               label=f"well-clear vertical limit ({m.WELL_CLEAR_VERTICAL_M:.1f} m = 250 ft)")
+    ax.axhline(
+        m.NMAC_VERTICAL_M,
+        color=style.NMAC_COLOUR,
+        lw=1.0,
+        ls="-.",
+        label=f"NMAC vertical limit ({m.NMAC_VERTICAL_M:.1f} m = 100 ft)",
+    )
+    ax.axhline(
+        m.WELL_CLEAR_VERTICAL_M,
+        color=style.WELL_CLEAR_COLOUR,
+        lw=1.0,
+        ls="-.",
+        label=f"well-clear vertical limit ({m.WELL_CLEAR_VERTICAL_M:.1f} m = 250 ft)",
+    )
     ax.set_ylim(-2.0, max(1.3 * m.WELL_CLEAR_VERTICAL_M, 1.1 * float(np.nanmax(vert, initial=0.0))))
     ax.set_ylabel("vertical separation (m)")
     ax.set_xlabel("time (s)")
@@ -105,25 +147,40 @@ def draw_mode_strip(ax, log) -> None:
     ax.set_ylabel("mode", rotation=0, ha="right", va="center")
     ax.grid(False)
     handles = [Patch(facecolor=c, label=name) for name, c in seen.items()]
-    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.9), ncols=max(len(handles), 1),
-              frameon=False)
+    ax.legend(
+        handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.9), ncols=max(len(handles), 1), frameon=False
+    )
 
 
 @style.styled
 def rates_figure(result):
     """Commanded vs achieved yaw rate (r) and pitch rate (q), avoidance shaded, supervisor mode as a strip."""
-    fig = style.new_figure(f"{getattr(result.scenario, 'name', 'encounter')}: controller outputs "
-                           f"(SAA {'on' if result.saa_enabled else 'off'})")
+    fig = style.new_figure(
+        f"{getattr(result.scenario, 'name', 'encounter')}: controller outputs "
+        f"(SAA {'on' if result.saa_enabled else 'off'})"
+    )
     yaw, pitch, strip = fig.subplots(3, 1, sharex=True, height_ratios=(1.0, 1.0, 0.18))
     log = result.log
     cmd = np.asarray(log.command_rad_s, dtype=float)  # (pitch, yaw)
     rates = np.asarray(log.host_rates_rad_s, dtype=float)  # (p, q, r)
     for ax, name, k_cmd, k_rate in ((yaw, "yaw rate r", 1, 2), (pitch, "pitch rate q", 0, 1)):
         shade_avoidance(ax, log)
-        ax.plot(log.t_s, style.deg(cmd[:, k_cmd]), color=style.COMMAND, lw=1.6, label="commanded (flown)",
-                gid=f"{name.split()[0]}_command")
-        ax.plot(log.t_s, style.deg(rates[:, k_rate]), color=style.ACHIEVED, lw=1.2, label="achieved (body rate)",
-                gid=f"{name.split()[0]}_achieved")
+        ax.plot(
+            log.t_s,
+            style.deg(cmd[:, k_cmd]),
+            color=style.COMMAND,
+            lw=1.6,
+            label="commanded (flown)",
+            gid=f"{name.split()[0]}_command",
+        )
+        ax.plot(
+            log.t_s,
+            style.deg(rates[:, k_rate]),
+            color=style.ACHIEVED,
+            lw=1.2,
+            label="achieved (body rate)",
+            gid=f"{name.split()[0]}_achieved",
+        )
         ax.axhline(0.0, color="0.4", lw=0.6)
         ax.set_ylabel(f"{name} (deg/s)")
         ax.legend(loc="upper right")

@@ -55,20 +55,35 @@ def trajectory_3d_figure(result_on, result_off=None):
     ax.plot(e, n, a, color=style.HOST_ON, lw=2.0, label=host_label(result_on), gid="host_on", zorder=4)
     ie, inn, ia = east_north_altitude(log.intruder_position_ned_m)
     ax.plot(ie, inn, ia, color=style.INTRUDER, lw=2.0, label="intruder", gid="intruder")
-    ax.scatter([e[0], ie[0]], [n[0], inn[0]], [a[0], ia[0]], color=[style.HOST_ON, style.INTRUDER], marker="o",
-               s=25, label="start")
+    ax.scatter(
+        [e[0], ie[0]],
+        [n[0], inn[0]],
+        [a[0], ia[0]],
+        color=[style.HOST_ON, style.INTRUDER],
+        marker="o",
+        s=25,
+        label="start",
+    )
     cpa = _cpa_points(result_on)
     if cpa is not None:
         h, i = cpa
-        ax.plot([h[1], i[1]], [h[0], i[0]], [-h[2], -i[2]], ":", color="k", lw=1.0,
-                label=f"closest approach {result_on.metrics['min_separation_m']:.0f} m")
+        ax.plot(
+            [h[1], i[1]],
+            [h[0], i[0]],
+            [-h[2], -i[2]],
+            ":",
+            color="k",
+            lw=1.0,
+            label=f"closest approach {result_on.metrics['min_separation_m']:.0f} m",
+        )
     ax.set_xlabel("east (m)")
     ax.set_ylabel("north (m)")
     ax.set_zlabel("altitude (m)")
     spans = [np.ptp(np.concatenate([x, y])) for x, y in ((e, ie), (n, inn), (a, ia))]
     horizontal = max(spans[0], spans[1], 1.0)
-    ax.set_box_aspect((max(spans[0], 0.4 * horizontal), max(spans[1], 0.4 * horizontal),
-                       max(spans[2], 0.3 * horizontal)))
+    ax.set_box_aspect(
+        (max(spans[0], 0.4 * horizontal), max(spans[1], 0.4 * horizontal), max(spans[2], 0.3 * horizontal))
+    )
     for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
         axis.set_major_locator(MaxNLocator(5))
     ax.view_init(elev=25, azim=-60)
@@ -98,8 +113,13 @@ def _draw_tracks(ax, result_on, result_off, project, legend_size, cpa_label: boo
     log = result_on.log
     ax.plot(*project(planned_path_ned_m(log)), "--", color=style.PLANNED, lw=1.0, label="planned path", gid="planned")
     if result_off is not None:
-        ax.plot(*project(result_off.log.host_position_ned_m), "--", color=style.HOST_OFF, label=host_label(result_off),
-                gid="host_off")
+        ax.plot(
+            *project(result_off.log.host_position_ned_m),
+            "--",
+            color=style.HOST_OFF,
+            label=host_label(result_off),
+            gid="host_off",
+        )
     host, intruder = project(log.host_position_ned_m), project(log.intruder_position_ned_m)
     ax.plot(*host, color=style.HOST_ON, lw=2.0, label=host_label(result_on), gid="host_on", zorder=4)
     ax.plot(*intruder, color=style.INTRUDER, lw=2.0, label="intruder", gid="intruder")

@@ -95,8 +95,10 @@ class PinholeCamera:
             cos_az = math.cos(azimuth_rad)
             if math.cos(elevation_rad) * cos_az <= 0.0:
                 raise ValueError("azimuth_rad/elevation_rad: bearing is not in front of the camera (x_b <= 0)")
-            return (self.width_px / 2.0 + self._fx * math.tan(azimuth_rad),
-                    self.height_px / 2.0 - self._fy * math.tan(elevation_rad) / cos_az)
+            return (
+                self.width_px / 2.0 + self._fx * math.tan(azimuth_rad),
+                self.height_px / 2.0 - self._fy * math.tan(elevation_rad) / cos_az,
+            )
         az = _finite_array("azimuth_rad", azimuth_rad)
         el = _finite_array("elevation_rad", elevation_rad)
         forward = np.cos(el) * np.cos(az)  # x_b of the unit line of sight

@@ -74,8 +74,7 @@ def _clamped_trig(az: float, el: float) -> tuple[float, float, float, float]:
 
 def saturate(pitch_rate_rad_s: float, yaw_rate_rad_s: float, params: SAAParams) -> RateCommand:
     """Clip each rate to its limit (per axis, as an autopilot's rate loops would)."""
-    q, r, hit = saturated(pitch_rate_rad_s, yaw_rate_rad_s, params.pitch_rate_limit_rad_s,
-                          params.yaw_rate_limit_rad_s)
+    q, r, hit = saturated(pitch_rate_rad_s, yaw_rate_rad_s, params.pitch_rate_limit_rad_s, params.yaw_rate_limit_rad_s)
     return RateCommand(q, r, saturated=hit)
 
 
@@ -100,8 +99,9 @@ def design_range_m(params: SAAParams, range_m: float | None = None) -> float:
     return float(range_m)
 
 
-def avoidance_omega(e0: float, e1: float, de0: float, de1: float, u: float, v: float, w: float,
-                    lambda1_1_s: float, d_m: float) -> tuple[float, float]:
+def avoidance_omega(
+    e0: float, e1: float, de0: float, de1: float, u: float, v: float, w: float, lambda1_1_s: float, d_m: float
+) -> tuple[float, float]:
     """eq. 10 on floats (inputs not checked): ``L_w^-1 (-lambda1 e - L_v(e) v / d - de/dt_hat)``."""
     tr = _clamped_trig(e0, e1)
     c0, c1 = l_v_times(*tr, u, v, w)
@@ -123,8 +123,9 @@ def avoidance_rates(e, de_dt_hat, velocity_body_m_s, params: SAAParams, range_m=
     return saturate(float(omega[0]), float(omega[1]), params)
 
 
-def return_bearing_xyz(waypoint_ned_m, position_ned_m, roll_rad: float, pitch_rad: float,
-                       yaw_rad: float) -> tuple[float, float, float]:
+def return_bearing_xyz(
+    waypoint_ned_m, position_ned_m, roll_rad: float, pitch_rad: float, yaw_rad: float
+) -> tuple[float, float, float]:
     """``(q_d azimuth, q_d elevation, d_c_m)`` on floats and 3-sequences (finite inputs not checked)."""
     n0, e0, d0 = waypoint_ned_m
     n1, e1, d1 = position_ned_m
@@ -144,8 +145,9 @@ def return_bearing(waypoint_ned_m, position_ned_m, roll_rad: float, pitch_rad: f
     return np.array((az, el)), d_c
 
 
-def returning_omega(q0: float, q1: float, d_c_m: float, u: float, v: float, w: float,
-                    lambda2_1_s: float) -> tuple[float, float]:
+def returning_omega(
+    q0: float, q1: float, d_c_m: float, u: float, v: float, w: float, lambda2_1_s: float
+) -> tuple[float, float]:
     """eq. 17 on floats (inputs not checked): ``L_w^-1 (-lambda2 q_d - L_v(q_d) v / d_c)``."""
     tr = _clamped_trig(q0, q1)
     c0, c1 = l_v_times(*tr, u, v, w)

@@ -5,7 +5,7 @@ Every module in ``saa_core``, ``study`` and ``reports`` keeps to what is written
 
 Units
     SI inside: metres, seconds, radians, kilograms. Names carry units (``range_m``, ``yaw_rate_rad_s``).
-    JSBSim's feet, knots and degrees are converted once, in ``study.world.properties``.
+    JSBSim's feet, knots and degrees are converted once, in ``study.world.flight.properties``.
 
 Local inertial frame ``n`` (NED)
     A flat local tangent plane at a geodetic origin (latitude, longitude, height above the WGS-84 ellipsoid):

@@ -87,8 +87,9 @@ def derotate_roll(bearing: Bearing | None, own: OwnState) -> tuple[Bearing | Non
         level_bearing = Bearing(t_s=bearing.t_s, azimuth_rad=az_l, elevation_rad=el_l, size_rad=bearing.size_rad)
     r_l = s * wy + c * wz
     w_l = np.array((-r_l * math.tan(pitch), c * wy - s * wz, r_l))  # p_l = p - roll_dot: the level frame does not roll
-    level_own = replace(own, roll_rad=0.0, velocity_body_m_s=np.array((vx, c * vy - s * vz, s * vy + c * vz)),
-                        body_rates_rad_s=w_l)
+    level_own = replace(
+        own, roll_rad=0.0, velocity_body_m_s=np.array((vx, c * vy - s * vz, s * vy + c * vz)), body_rates_rad_s=w_l
+    )
     return level_bearing, level_own
 
 

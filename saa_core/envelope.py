@@ -121,8 +121,17 @@ class EnvelopeShape:
         self._derive(q0, q1, d0, d1, math.hypot(d0, d1))
 
     @classmethod
-    def _checked(cls, q0: float, q1: float, radius_rad: float, d0: float, d1: float, alpha_s: float,
-                 ellipse_active: bool, speed_rad_s: float) -> EnvelopeShape:
+    def _checked(
+        cls,
+        q0: float,
+        q1: float,
+        radius_rad: float,
+        d0: float,
+        d1: float,
+        alpha_s: float,
+        ellipse_active: bool,
+        speed_rad_s: float,
+    ) -> EnvelopeShape:
         """The shape from values ``DynamicEnvelope`` has already validated (no copies, no checks). ``centre_rad``
         and ``q_dot_rad_s`` are built on first use (``__getattr__``): the supervisor's frames never read them."""
         shape = object.__new__(cls)
@@ -277,8 +286,7 @@ class DynamicEnvelope:
             raise ValueError(f"q and q_dot must be finite, got {(q0, q1)!r} and {(d0, d1)!r}")
         radius_rad = self.r0_rad if self._shape is None else self._shape.radius_rad + self.eps0_rad
         speed = math.hypot(d0, d1)
-        self._shape = EnvelopeShape._checked(q0, q1, radius_rad, d0, d1, self.alpha_s, speed > self.eps1_rad_s,
-                                             speed)
+        self._shape = EnvelopeShape._checked(q0, q1, radius_rad, d0, d1, self.alpha_s, speed > self.eps1_rad_s, speed)
         self._updates += 1
         return self._shape
 

@@ -152,16 +152,19 @@ class BearingEstimator:
         if out is None:
             return None
         az, el, qd0, qd1, de0, de1, updated = out
-        return frozen_record(BearingEstimate, {
-            "t_s": t_s,
-            "q": np.array((az, el)),
-            "q_dot": np.array((qd0, qd1)),
-            "de_dt": np.array((de0, de1)),
-            "updated": updated,
-            "consecutive_misses": self.consecutive_misses,
-            "n_dropped": self.n_dropped,
-            "n_gated": self.n_gated,
-        })
+        return frozen_record(
+            BearingEstimate,
+            {
+                "t_s": t_s,
+                "q": np.array((az, el)),
+                "q_dot": np.array((qd0, qd1)),
+                "de_dt": np.array((de0, de1)),
+                "updated": updated,
+                "consecutive_misses": self.consecutive_misses,
+                "n_dropped": self.n_dropped,
+                "n_gated": self.n_gated,
+            },
+        )
 
     def advance(
         self, t_s: float, bearing: Bearing | None, own: OwnState, d_m: float
@@ -206,8 +209,9 @@ class BearingEstimator:
         self.consecutive_misses = 0 if updated else self.consecutive_misses + 1
         return self._estimate(updated, q_rate, r_rate, u, v, w, d_m)
 
-    def _estimate(self, updated: bool, q_rate: float, r_rate: float, u: float, v: float, w: float,
-                  d_m: float) -> tuple[float, float, float, float, float, float, bool]:
+    def _estimate(
+        self, updated: bool, q_rate: float, r_rate: float, u: float, v: float, w: float, d_m: float
+    ) -> tuple[float, float, float, float, float, float, bool]:
         az, el, u_az, u_el = self._xs
         ca, sa, ce, se = trig(az, _clip_elevation(el))
         w0, w1 = l_w_times(ca, sa, ce, se, q_rate, r_rate)

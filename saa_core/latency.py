@@ -60,8 +60,9 @@ class AttitudeHistory:
         then = self._at(bearing.t_s)
         if then is None:
             return bearing
-        los_n = rotate_transposed(body_from_ned_rows(*then), *line_of_sight_xyz(bearing.azimuth_rad,
-                                                                                bearing.elevation_rad))
+        los_n = rotate_transposed(
+            body_from_ned_rows(*then), *line_of_sight_xyz(bearing.azimuth_rad, bearing.elevation_rad)
+        )
         los_now = rotate(body_from_ned_rows(own.roll_rad, own.pitch_rad, own.yaw_rad), *los_n)
         azimuth, elevation = bearing_from_body_xyz(*los_now)
         return Bearing(t_s=own.t_s, azimuth_rad=azimuth, elevation_rad=elevation, size_rad=bearing.size_rad)

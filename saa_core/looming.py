@@ -62,7 +62,7 @@ class LoomingEstimator:
         if n < self.min_samples or self._samples[-1][0] - self._samples[0][0] < 0.5 * self.window_s:
             self.rate_1_s = self.rate_sigma_1_s = self.size_rad = math.nan
             return
-        ws = [y ** -4 for _, y in self._samples]
+        ws = [y**-4 for _, y in self._samples]
         sw = sum(ws)
         t_bar = sum(w * t for w, (t, _) in zip(ws, self._samples, strict=True)) / sw
         y_bar = sum(w * y for w, (_, y) in zip(ws, self._samples, strict=True)) / sw

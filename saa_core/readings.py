@@ -29,8 +29,9 @@ from saa_core.types import Bearing, OwnState, replaced, with_fields
 
 _TIME_SLACK_S = 1e-9
 # The held heading: zero body rates, flown in RETURN as a post-end manoeuvre (the same for every frame).
-_HOLD_FIELDS = dict(mode=Mode.RETURN, active=True, pitch_rate_rad_s=0.0, yaw_rate_rad_s=0.0, saturated=False,
-                    returning_after_loss=True)
+_HOLD_FIELDS = dict(
+    mode=Mode.RETURN, active=True, pitch_rate_rad_s=0.0, yaw_rate_rad_s=0.0, saturated=False, returning_after_loss=True
+)
 
 
 class EnvelopeReading(Supervisor):
@@ -76,6 +77,12 @@ class EnvelopeReading(Supervisor):
         q_d, d_c = return_bearing(waypoint, own.position_ned_m, own.roll_rad, own.pitch_rad, own.yaw_rad)
         rates = returning_rates(q_d, d_c, own.velocity_body_m_s, self.params)
         return replaced(
-            cmd, mode=Mode.RETURN, active=True, pitch_rate_rad_s=rates.pitch_rate_rad_s,
-            yaw_rate_rad_s=rates.yaw_rate_rad_s, saturated=rates.saturated, returning_after_loss=True, q_d=q_d,
+            cmd,
+            mode=Mode.RETURN,
+            active=True,
+            pitch_rate_rad_s=rates.pitch_rate_rad_s,
+            yaw_rate_rad_s=rates.yaw_rate_rad_s,
+            saturated=rates.saturated,
+            returning_after_loss=True,
+            q_d=q_d,
         )

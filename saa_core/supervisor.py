@@ -91,10 +91,29 @@ _COMMAND_FIELDS = field_names(Command)
 # A Command's values when nothing is flown, in field order: zero rates, NaN telemetry (t_s, mode and the counters
 # are set per frame).
 _INACTIVE = dict(
-    t_s=math.nan, mode=None, active=False, pitch_rate_rad_s=0.0, yaw_rate_rad_s=0.0, saturated=False,
-    radius_rad=math.nan, a_rad=math.nan, b_rad=math.nan, ellipse_active=False, q=_NAN2, q_dot=_NAN2, q_n=_NAN2,
-    e=_NAN2, de_dt_hat=_NAN2, q_d=_NAN2, forward_in_envelope=False, consecutive_misses=0, n_dropped=0, n_gated=0,
-    returning_after_loss=False, tau_s=math.nan, miss_sizes=math.nan,
+    t_s=math.nan,
+    mode=None,
+    active=False,
+    pitch_rate_rad_s=0.0,
+    yaw_rate_rad_s=0.0,
+    saturated=False,
+    radius_rad=math.nan,
+    a_rad=math.nan,
+    b_rad=math.nan,
+    ellipse_active=False,
+    q=_NAN2,
+    q_dot=_NAN2,
+    q_n=_NAN2,
+    e=_NAN2,
+    de_dt_hat=_NAN2,
+    q_d=_NAN2,
+    forward_in_envelope=False,
+    consecutive_misses=0,
+    n_dropped=0,
+    n_gated=0,
+    returning_after_loss=False,
+    tau_s=math.nan,
+    miss_sizes=math.nan,
 )
 
 
@@ -160,8 +179,15 @@ class IntruderTrack:
 
     def flying(self, t_s: float, mode: Mode, rates, **fields) -> Command:
         """A ``Command`` that flies ``rates`` (a ``controllers.RateCommand``): the logic is active."""
-        return self.command(t_s, mode, active=True, pitch_rate_rad_s=rates.pitch_rate_rad_s,
-                            yaw_rate_rad_s=rates.yaw_rate_rad_s, saturated=rates.saturated, **fields)
+        return self.command(
+            t_s,
+            mode,
+            active=True,
+            pitch_rate_rad_s=rates.pitch_rate_rad_s,
+            yaw_rate_rad_s=rates.yaw_rate_rad_s,
+            saturated=rates.saturated,
+            **fields,
+        )
 
     def command(self, t_s: float, mode: Mode, **fields) -> Command:
         values = dict(_INACTIVE)
@@ -176,22 +202,51 @@ class IntruderTrack:
             values.update(fields)
         return frozen_record(Command, values)
 
-    def tracked_command(self, t_s: float, mode: Mode, rates: tuple[float, float, bool], shape: EnvelopeShape,
-                        q: np.ndarray, q_dot: np.ndarray, q_n: np.ndarray, de_dt_hat: np.ndarray, q_d: np.ndarray,
-                        inside: bool) -> Command:
+    def tracked_command(
+        self,
+        t_s: float,
+        mode: Mode,
+        rates: tuple[float, float, bool],
+        shape: EnvelopeShape,
+        q: np.ndarray,
+        q_dot: np.ndarray,
+        q_n: np.ndarray,
+        de_dt_hat: np.ndarray,
+        q_d: np.ndarray,
+        inside: bool,
+    ) -> Command:
         """The envelope's ``Command`` of a frame with a track, every field written at once: what ``command`` /
         ``flying`` give with these fields (``rates`` = (pitch, yaw, saturated); active unless MONITOR; ``e`` is
         ``q_n``, s* being the forward direction)."""
         est = self.estimator
-        return frozen_record(Command, {
-            "t_s": t_s, "mode": mode, "active": mode is not Mode.MONITOR, "pitch_rate_rad_s": rates[0],
-            "yaw_rate_rad_s": rates[1], "saturated": rates[2], "radius_rad": shape.radius_rad,
-            "a_rad": shape.semi_major_rad, "b_rad": shape.semi_minor_rad, "ellipse_active": shape.ellipse_active,
-            "q": q, "q_dot": q_dot, "q_n": q_n, "e": q_n, "de_dt_hat": de_dt_hat, "q_d": q_d,
-            "forward_in_envelope": inside, "consecutive_misses": est.consecutive_misses,
-            "n_dropped": self._dropped_before + est.n_dropped, "n_gated": self._gated_before + est.n_gated,
-            "returning_after_loss": False, "tau_s": math.nan, "miss_sizes": math.nan,
-        })
+        return frozen_record(
+            Command,
+            {
+                "t_s": t_s,
+                "mode": mode,
+                "active": mode is not Mode.MONITOR,
+                "pitch_rate_rad_s": rates[0],
+                "yaw_rate_rad_s": rates[1],
+                "saturated": rates[2],
+                "radius_rad": shape.radius_rad,
+                "a_rad": shape.semi_major_rad,
+                "b_rad": shape.semi_minor_rad,
+                "ellipse_active": shape.ellipse_active,
+                "q": q,
+                "q_dot": q_dot,
+                "q_n": q_n,
+                "e": q_n,
+                "de_dt_hat": de_dt_hat,
+                "q_d": q_d,
+                "forward_in_envelope": inside,
+                "consecutive_misses": est.consecutive_misses,
+                "n_dropped": self._dropped_before + est.n_dropped,
+                "n_gated": self._gated_before + est.n_gated,
+                "returning_after_loss": False,
+                "tau_s": math.nan,
+                "miss_sizes": math.nan,
+            },
+        )
 
 
 def validate_step_inputs(
@@ -278,8 +333,9 @@ class Supervisor:
                 omega = avoidance_omega(n0, n1, h0, h1, u, v, w, p.lambda1_1_s, d_m)
             else:
                 position = _finite_vector("own.position_ned_m", own.position_ned_m, 3)
-                attitude = _finite_vector("own attitude (roll, pitch, yaw)",
-                                          (own.roll_rad, own.pitch_rad, own.yaw_rad), 3)
+                attitude = _finite_vector(
+                    "own attitude (roll, pitch, yaw)", (own.roll_rad, own.pitch_rad, own.yaw_rad), 3
+                )
                 az, el, d_c = return_bearing_xyz(waypoint, position, *attitude)
                 omega = returning_omega(az, el, d_c, u, v, w, p.lambda2_1_s)
                 q_d = np.array((az, el))

@@ -102,9 +102,15 @@ class EnvelopeVariant:
         escape_pitch_rad: float = 0.0,
         confidence_sigmas: float = 1.0,
     ) -> None:
-        for name, value in (("margin_rad", margin_rad), ("memory_s", memory_s), ("level_gain_1_s", level_gain_1_s),
-                            ("tau_trigger_s", tau_trigger_s), ("miss_trigger_sizes", miss_trigger_sizes),
-                            ("miss_clear_sizes", miss_clear_sizes), ("confidence_sigmas", confidence_sigmas)):
+        for name, value in (
+            ("margin_rad", margin_rad),
+            ("memory_s", memory_s),
+            ("level_gain_1_s", level_gain_1_s),
+            ("tau_trigger_s", tau_trigger_s),
+            ("miss_trigger_sizes", miss_trigger_sizes),
+            ("miss_clear_sizes", miss_clear_sizes),
+            ("confidence_sigmas", confidence_sigmas),
+        ):
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"{name} must be finite and non-negative, got {value!r}")
         if not (math.radians(60.0) <= passed_azimuth_rad <= math.pi):
@@ -121,8 +127,9 @@ class EnvelopeVariant:
         self.confidence_sigmas = confidence_sigmas
         self._climb_sign = 0.0  # the looming escape's latched vertical direction (+1 up); 0: level
         if miss_clear_sizes < miss_trigger_sizes:
-            raise ValueError(f"miss_clear_sizes ({miss_clear_sizes!r}) must be >= miss_trigger_sizes "
-                             f"({miss_trigger_sizes!r})")
+            raise ValueError(
+                f"miss_clear_sizes ({miss_clear_sizes!r}) must be >= miss_trigger_sizes ({miss_trigger_sizes!r})"
+            )
         self.looming, self.tau_trigger_s = looming, tau_trigger_s
         self.miss_trigger_sizes, self.miss_clear_sizes = miss_trigger_sizes, miss_clear_sizes
         self._loom = LoomingEstimator(looming_window_s, max(3, int(round(0.5 * looming_window_s * params.saa_rate_hz))))
@@ -165,8 +172,9 @@ class EnvelopeVariant:
             loom_threat, loom_clear, passed = self._looming_verdict(est, own)
             lost = lost or (passed and self.memory)
         if lost:
-            cmd = self._track.command(t_s, Mode.DONE, q=est.q, q_dot=est.q_dot,
-                                      consecutive_misses=est.consecutive_misses)
+            cmd = self._track.command(
+                t_s, Mode.DONE, q=est.q, q_dot=est.q_dot, consecutive_misses=est.consecutive_misses
+            )
             self._track.drop()
             self._loom.reset()
             self._turn_sign = 0.0
@@ -180,8 +188,11 @@ class EnvelopeVariant:
         ellipse = bool(np.hypot(*est.q_dot) > p.eps1_rad_s)
         shape = EnvelopeShape(est.q, self._radius, est.q_dot, p.alpha_s, ellipse)
         inside = shape.contains((0.0, 0.0))
-        servo = shape if self.margin_rad == 0.0 else EnvelopeShape(
-            est.q, self._radius + self.margin_rad, est.q_dot, p.alpha_s, ellipse)
+        servo = (
+            shape
+            if self.margin_rad == 0.0
+            else EnvelopeShape(est.q, self._radius + self.margin_rad, est.q_dot, p.alpha_s, ellipse)
+        )
         if self.horizontal and servo.contains((0.0, 0.0)):
             q_n = np.array([_horizontal_exit(servo), 0.0])
         else:
@@ -216,15 +227,27 @@ class EnvelopeVariant:
         de_dt_hat = est.de_dt.copy()
         if p.compensate_envelope_growth and (est.updated or not self.memory):
             de_dt_hat += (q_n - shape.centre_rad) * p.eps0_rad * p.saa_rate_hz / servo.radius_rad
-        telemetry = dict(radius_rad=shape.radius_rad, a_rad=shape.semi_major_rad, b_rad=shape.semi_minor_rad,
-                         ellipse_active=ellipse, q=est.q, q_dot=est.q_dot, q_n=q_n, e=q_n, de_dt_hat=de_dt_hat,
-                         forward_in_envelope=inside, tau_s=self._loom.tau_s, miss_sizes=self.miss_sizes)
+        telemetry = dict(
+            radius_rad=shape.radius_rad,
+            a_rad=shape.semi_major_rad,
+            b_rad=shape.semi_minor_rad,
+            ellipse_active=ellipse,
+            q=est.q,
+            q_dot=est.q_dot,
+            q_n=q_n,
+            e=q_n,
+            de_dt_hat=de_dt_hat,
+            forward_in_envelope=inside,
+            tau_s=self._loom.tau_s,
+            miss_sizes=self.miss_sizes,
+        )
         if mode is Mode.MONITOR:
             return self._track.command(t_s, mode, **telemetry)
         if mode is Mode.AVOID and self._turn_sign != 0.0:
             pitch_target = self._climb_sign * self.escape_pitch_rad
-            rates = saturate(self.level_gain_1_s * (pitch_target - own.pitch_rad),
-                             self._turn_sign * p.yaw_rate_limit_rad_s, p)
+            rates = saturate(
+                self.level_gain_1_s * (pitch_target - own.pitch_rad), self._turn_sign * p.yaw_rate_limit_rad_s, p
+            )
         elif mode is Mode.AVOID:
             rates = avoidance_rates(q_n, de_dt_hat, own.velocity_body_m_s, p, range_m)
             if self.horizontal:
@@ -302,8 +325,7 @@ PRESETS = {
     "envelope_horizontal": dict(horizontal=True),
     "envelope_combined": dict(memory=True, wait=True, margin_rad=0.05, horizontal=True),
     # Tuned on study/studies/variant-eval-tune.toml (docs/method-variants.md): against the drift, no climb/dive.
-    "envelope_looming": dict(memory=True, wait=True, margin_rad=0.05, horizontal=True, looming=True,
-                             turn_rule="drift"),
+    "envelope_looming": dict(memory=True, wait=True, margin_rad=0.05, horizontal=True, looming=True, turn_rule="drift"),
 }
 
 

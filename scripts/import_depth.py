@@ -5,6 +5,7 @@
 Every import counts, at module level or inside a function (a deferred import is still a dependency); a package's
 ``__init__`` is not a step. Prints the chain and any pair of modules that import each other. Issue #13 measured
 10 edges with the aircraft/autopilot cycle at commit 1843474, 9 edges and no cycle after it."""
+
 import ast
 import sys
 from functools import cache

@@ -3,7 +3,8 @@
     python scripts/range_sensitivity.py CLASS BACKGROUND [--fx-px 835] [--height-m 0.54] [--noise-dn 1.7] \\
         [--shape faithful] [--start-m 5000] [--end-m 300] [--approaches 8] [--seed 5]
 
-Flies the calibration's head-on approaches (``study.world.calibration.approach_geometry``, started farther and
+Flies the calibration's head-on approaches (``study.world.sensing.calibration.calibrate.approach_geometry``, started
+farther and
 ended later for a finer camera, so the far end is still undetected and the target's height stays under 4 px) at the
 profile's threshold for the background, fits the statistical model's logistic to them and prints R(0.5) from the
 fit and from 100 m / 50 m range bins, as the validation table of docs/sensor.md ("R(0.5) at 1.20 mrad/px", and the
@@ -25,11 +26,11 @@ import time
 
 import numpy as np
 
-from study.world.calibration import approach_geometry, fit_signal, range_for_signal
-from study.world.imaging import scene
-from study.world.imaging.approach import FrameRecord, fly_approach
-from study.world.sensor_fit import fit_detection
-from study.world.sensor_profile import load_profile
+from study.world.sensing.calibration.calibrate import approach_geometry, fit_signal, range_for_signal
+from study.world.sensing.calibration.sensor_fit import fit_detection
+from study.world.sensing.imaging import scene
+from study.world.sensing.imaging.approach import FrameRecord, fly_approach
+from study.world.sensing.sensor_profile import load_profile
 
 
 def main() -> None:
@@ -42,8 +43,11 @@ def main() -> None:
     parser.add_argument("--shape", choices=("ellipse", "faithful"), default="ellipse")
     parser.add_argument("--start-m", type=float, default=None, help="approach start range (default: scaled)")
     parser.add_argument("--end-m", type=float, default=None, help="approach end range (default: scaled)")
-    parser.add_argument("--scale-clouds", action="store_true",
-                        help="clutter: the clouds' smoothing break in px scaled with the focal length (same in angle)")
+    parser.add_argument(
+        "--scale-clouds",
+        action="store_true",
+        help="clutter: the clouds' smoothing break in px scaled with the focal length (same in angle)",
+    )
     parser.add_argument("--approaches", type=int, default=8)
     parser.add_argument("--seed", type=int, default=5)
     args = parser.parse_args()
@@ -66,28 +70,33 @@ def main() -> None:
         parser.error(f"--start-m must exceed --end-m > 0, got {r0} and {r1}")
     cpu = time.process_time()
     rng = np.random.default_rng(args.seed)
-    rec = FrameRecord.concat([fly_approach(target, args.background, r0, r1, speed, fx, rng)
-                              for _ in range(args.approaches)])
+    rec = FrameRecord.concat(
+        [fly_approach(target, args.background, r0, r1, speed, fx, rng) for _ in range(args.approaches)]
+    )
     detected = rec.detected(prof.threshold[args.background])
     fit = fit_detection(fit_signal(rec, target), detected, rec.run)  # faithful: the frontal area in px^2 x |C|
     width = 50.0 if args.target == "small_uav" else 100.0
     index = np.floor(rec.range_m / width).astype(int)
     bins = [(i + 0.5) * width for i in np.unique(index) if detected[index == i].mean() >= 0.5]
-    print(f"{target.name} / {args.background}, fx {fx:.1f} px/rad ({1000.0 / fx:.2f} mrad/px), "
-          f"{target.span_m} x {target.height_m:.3f} m ({target.frontal_area_m2:.3f} m^2), {args.approaches} approaches "
-          f"{r0:.0f}-{r1:.0f} m, seed {args.seed}: p50 {fit.p50:.3f} px^2, scale {fit.scale:.3f}; "
-          f"R(0.5) fit {range_for_signal(target, fit.p50, fx):.0f} m, bins {max(bins, default=math.nan):.0f} m; "
-          f"bins detected at the far end {detected[index == index.max()].mean():.2f}, near end "
-          f"{detected[index == index.min()].mean():.2f}; {time.process_time() - cpu:.0f} s CPU")
+    print(
+        f"{target.name} / {args.background}, fx {fx:.1f} px/rad ({1000.0 / fx:.2f} mrad/px), "
+        f"{target.span_m} x {target.height_m:.3f} m ({target.frontal_area_m2:.3f} m^2), {args.approaches} approaches "
+        f"{r0:.0f}-{r1:.0f} m, seed {args.seed}: p50 {fit.p50:.3f} px^2, scale {fit.scale:.3f}; "
+        f"R(0.5) fit {range_for_signal(target, fit.p50, fx):.0f} m, bins {max(bins, default=math.nan):.0f} m; "
+        f"bins detected at the far end {detected[index == index.max()].mean():.2f}, near end "
+        f"{detected[index == index.min()].mean():.2f}; {time.process_time() - cpu:.0f} s CPU"
+    )
 
 
 def _scale_clouds(factor: float) -> None:
     """The cloud spectrum's radiative-smoothing break (20 px at our 1.49 mrad/px) kept at the same angle on a camera
     ``factor`` times finer; the field's normalization follows the octaves' summed variance, so the cloud cover's
     fraction stays."""
+
     def power() -> float:
-        wavelengths = 2 ** np.arange(round(math.log2(scene.CLOUD_SMALLEST_PX)),
-                                     round(math.log2(scene.CLOUD_LARGEST_PX)) + 1)
+        wavelengths = 2 ** np.arange(
+            round(math.log2(scene.CLOUD_SMALLEST_PX)), round(math.log2(scene.CLOUD_LARGEST_PX)) + 1
+        )
         return float(sum(scene.cloud_octave_amplitude(float(w)) ** 2 for w in wavelengths))
 
     before = power()

@@ -103,24 +103,37 @@ def main(argv: list[str]) -> int:
             cause = "detected late"
         else:
             can, in_view, best = avoidable(enc, float(run["avoid_start_s"]), omega)
-            cause = ("triggered late" if not can else
-                     "escape failed (an escape in view existed)" if in_view else
-                     "escape failed (every escape loses the intruder from the view)")
-        rows.append(dict(encounter=i, cause=cause, w=float(u.loc[i, "weight"] * u.loc[i, "flux_weight_m_s"]),
-                         induced=not bool(u.loc[i, "nmac"]), model=u.loc[i, "intruder_model"],
-                         rel_heading_deg=round(math.degrees(enc.relative_heading_rad)),
-                         detect_lead_s=round(float(u.loc[i, "t_cpa_s"] - u.loc[i, "first_detect_s"]), 1),
-                         trigger_lead_s=round(float(u.loc[i, "t_cpa_s"] - run["avoid_start_s"]), 1),
-                         unequipped_sep_m=round(float(u.loc[i, "min_separation_m"])),
-                         design_sep_m=round(escape(enc, math.inf, 0.0, omega)[1]),
-                         sep_m=round(float(run["min_separation_m"])),
-                         cross_track_m=round(float(run["max_cross_track_m"])),
-                         best_in_view_sep_m=round(best) if math.isfinite(best) else None,
-                         switches=int(run["n_switches"])))
+            cause = (
+                "triggered late"
+                if not can
+                else "escape failed (an escape in view existed)"
+                if in_view
+                else "escape failed (every escape loses the intruder from the view)"
+            )
+        rows.append(
+            dict(
+                encounter=i,
+                cause=cause,
+                w=float(u.loc[i, "weight"] * u.loc[i, "flux_weight_m_s"]),
+                induced=not bool(u.loc[i, "nmac"]),
+                model=u.loc[i, "intruder_model"],
+                rel_heading_deg=round(math.degrees(enc.relative_heading_rad)),
+                detect_lead_s=round(float(u.loc[i, "t_cpa_s"] - u.loc[i, "first_detect_s"]), 1),
+                trigger_lead_s=round(float(u.loc[i, "t_cpa_s"] - run["avoid_start_s"]), 1),
+                unequipped_sep_m=round(float(u.loc[i, "min_separation_m"])),
+                design_sep_m=round(escape(enc, math.inf, 0.0, omega)[1]),
+                sep_m=round(float(run["min_separation_m"])),
+                cross_track_m=round(float(run["max_cross_track_m"])),
+                best_in_view_sep_m=round(best) if math.isfinite(best) else None,
+                switches=int(run["n_switches"]),
+            )
+        )
     t = pd.DataFrame(rows)
     pd.set_option("display.width", 200)
-    print(f"{arm}: {len(hits)} NMACs on the seen >= 10 s subset ({int(seen.sum())} encounters); "
-          f"turn rate {omega:.3f} rad/s after {ROLL_IN_S} s")
+    print(
+        f"{arm}: {len(hits)} NMACs on the seen >= 10 s subset ({int(seen.sum())} encounters); "
+        f"turn rate {omega:.3f} rad/s after {ROLL_IN_S} s"
+    )
     if len(t):
         print(t.sort_values(["cause", "w"], ascending=[True, False]).to_string(index=False))
         g = t.groupby("cause").agg(count=("w", "size"), weight=("w", "sum"))
@@ -136,13 +149,15 @@ def false_manoeuvres(r: pd.DataFrame, arm: str, idx, seen, envelope_arm: str = "
     safe = seen & ~u["near_2x"].astype(bool)
     sizes = u["min_separation_m"] / u["intruder_model"].map(INTRUDER_SPAN_M)
     same = (a["avoid_start_s"] - env["avoid_start_s"]).abs() < 0.05
-    t = pd.DataFrame({
-        "miss": pd.cut(sizes, [0, 25, 40, np.inf], labels=["< 25 sizes", "25-40", "> 40"]),
-        "horizontal miss": np.where(u["horizontal_sep_m"] < NMAC_HORIZONTAL_M, "< 500 ft", ">= 500 ft"),
-        "manoeuvred": a["maneuvered"].astype(bool),
-        "started by": np.where(~a["maneuvered"].astype(bool), "-", np.where(same, "envelope", "looming")),
-        "w": u["weight"] * u["flux_weight_m_s"],
-    })[safe]
+    t = pd.DataFrame(
+        {
+            "miss": pd.cut(sizes, [0, 25, 40, np.inf], labels=["< 25 sizes", "25-40", "> 40"]),
+            "horizontal miss": np.where(u["horizontal_sep_m"] < NMAC_HORIZONTAL_M, "< 500 ft", ">= 500 ft"),
+            "manoeuvred": a["maneuvered"].astype(bool),
+            "started by": np.where(~a["maneuvered"].astype(bool), "-", np.where(same, "envelope", "looming")),
+            "w": u["weight"] * u["flux_weight_m_s"],
+        }
+    )[safe]
     print(f"\n{arm}: false manoeuvres on the seen >= 10 s subset: {int(t['manoeuvred'].sum())}/{len(t)}")
     print(t.groupby(["miss", "horizontal miss", "started by"], observed=True).agg(count=("w", "size")).to_string())
 

@@ -8,7 +8,7 @@ class SAAStudyError(Exception):
 
 
 class PropertyCatalogError(SAAStudyError):
-    """A JSBSim property named in ``study.world.properties`` does not exist in the loaded model (typo or wrong
+    """A JSBSim property named in ``study.world.flight.properties`` does not exist in the loaded model (typo or wrong
     model)."""
 
 

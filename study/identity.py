@@ -13,8 +13,7 @@ from importlib import metadata
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-_HASHED = (("saa_core", "*.py"), ("study", "*.py"), ("study", "*.toml"), ("aircraft", "*.xml"),
-           ("aircraft", "*.toml"))
+_HASHED = (("saa_core", "*.py"), ("study", "*.py"), ("study", "*.toml"), ("aircraft", "*.xml"), ("aircraft", "*.toml"))
 
 
 @functools.cache  # importlib.metadata reads the installed metadata: ~2 ms a call, and it is asked once per task
@@ -29,8 +28,9 @@ def package_version() -> str:
 def source_hash() -> str:
     """SHA-256 (first 12 hex digits) over the relative path and bytes of every hashed source file, sorted."""
     digest = hashlib.sha256()
-    files = sorted({p for folder, pattern in _HASHED for p in (ROOT / folder).rglob(pattern)
-                    if "__pycache__" not in p.parts})
+    files = sorted(
+        {p for folder, pattern in _HASHED for p in (ROOT / folder).rglob(pattern) if "__pycache__" not in p.parts}
+    )
     for path in files:
         digest.update(path.relative_to(ROOT).as_posix().encode() + b"\0")
         digest.update(path.read_bytes() + b"\0")
@@ -43,5 +43,4 @@ def code_identity() -> str:
     import jsbsim
     import numpy
 
-    return (f"saa-envelope {package_version()} src {source_hash()} jsbsim {jsbsim.__version__} "
-            f"numpy {numpy.__version__}")
+    return f"saa-envelope {package_version()} src {source_hash()} jsbsim {jsbsim.__version__} numpy {numpy.__version__}"

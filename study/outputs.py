@@ -37,16 +37,18 @@ def _same(a: Path, b: Path) -> bool:
     return False
 
 
-def check_output(path: str | Path, inputs: Iterable[str | Path | None] = (), what: str = "output",
-                 folder: bool = False) -> Path:
+def check_output(
+    path: str | Path, inputs: Iterable[str | Path | None] = (), what: str = "output", folder: bool = False
+) -> Path:
     """Refuse (``OutputError``, one line) an output that is one of ``inputs``, a folder where a file is wanted (or
     a file where a folder is wanted), or in a folder that cannot be created or written. Creates missing parent
     folders. Returns the path."""
     path = Path(path)
     for given in inputs:
         if given is not None and _same(path, Path(given)):
-            raise OutputError(f"{path}: {what} is the input {given}; writing it would destroy the input; choose "
-                              "another name")
+            raise OutputError(
+                f"{path}: {what} is the input {given}; writing it would destroy the input; choose another name"
+            )
     if not folder and path.is_dir():
         raise OutputError(f"{path}: {what} is a folder; give a file name inside it")
     if folder and path.exists() and not path.is_dir():
@@ -55,8 +57,9 @@ def check_output(path: str | Path, inputs: Iterable[str | Path | None] = (), wha
     try:
         parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise OutputError(f"{path}: cannot create the folder {parent} for the {what} ({exc.strerror}); choose "
-                          "another place") from None
+        raise OutputError(
+            f"{path}: cannot create the folder {parent} for the {what} ({exc.strerror}); choose another place"
+        ) from None
     if not os.access(parent, os.W_OK | os.X_OK):
         raise OutputError(f"{path}: the folder {parent} is not writable; choose another place for the {what}")
     return path
@@ -116,5 +119,6 @@ def write_report(write, pdf: str | Path, png_dir: str | Path | None = None) -> l
     final = Path(png_dir) if png_dir is not None else None
     with atomic_path(pdf) as pdf_tmp, atomic_folder(final) as staging:
         written = [Path(p) for p in write(pdf_tmp, staging)]
-    return [pdf if p == pdf_tmp else final / p.name if staging is not None and p.parent == staging else p
-            for p in written]
+    return [
+        pdf if p == pdf_tmp else final / p.name if staging is not None and p.parent == staging else p for p in written
+    ]

@@ -24,9 +24,13 @@ def own_state(
 ) -> OwnState:
     """The host's own state as ``saa_core`` receives it (defaults: at the origin, 20 m/s forward, level, still)."""
     return OwnState(
-        t_s=t_s, position_ned_m=np.array(position_ned_m, dtype=float),
-        velocity_body_m_s=np.array(velocity_body_m_s, dtype=float), roll_rad=roll_rad, pitch_rad=pitch_rad,
-        yaw_rad=yaw_rad, body_rates_rad_s=np.array(body_rates_rad_s, dtype=float),
+        t_s=t_s,
+        position_ned_m=np.array(position_ned_m, dtype=float),
+        velocity_body_m_s=np.array(velocity_body_m_s, dtype=float),
+        roll_rad=roll_rad,
+        pitch_rad=pitch_rad,
+        yaw_rad=yaw_rad,
+        body_rates_rad_s=np.array(body_rates_rad_s, dtype=float),
     )
 
 

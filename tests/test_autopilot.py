@@ -14,10 +14,10 @@ import math
 import numpy as np
 import pytest
 
-from study.world.aircraft import JSBSimAircraft
-from study.world.autopilot import Line, TurnMode
-from study.world.geodesy import GeodeticOrigin
-from study.world.vehicle import AircraftInit
+from study.world.flight.aircraft import JSBSimAircraft
+from study.world.flight.autopilot import Line, TurnMode
+from study.world.flight.geodesy import GeodeticOrigin
+from study.world.flight.vehicle import AircraftInit
 
 V_M_S = 20.0  # the paper's host speed
 ALT_M = 500.0
@@ -208,10 +208,10 @@ def test_surface_line_hold_commands_equal_the_line_geometry_law():
     """SurfaceLineHold works on one horizontal offset with the line's trigonometry cached; every command equals the
     law written with Line.course_command_rad and Line.altitude_at_m, bit for bit."""
     from saa_core.conventions import clip, wrap_pi
-    from study.world import properties as P
-    from study.world.aircraft import TrimPoint
-    from study.world.autopilot import SurfaceLineHold
-    from study.world.state import AircraftState
+    from study.world.flight import properties as P
+    from study.world.flight.aircraft import TrimPoint
+    from study.world.flight.autopilot import SurfaceLineHold
+    from study.world.flight.state import AircraftState
 
     class Recorder:
         def __init__(self):

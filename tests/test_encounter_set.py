@@ -42,13 +42,16 @@ def test_an_arm_can_fly_another_sensor_profile():
         assert dataclasses.replace(flown.sensor, profile="realistic", max_detection_range_m=900.0) == study.base.sensor
 
 
-@pytest.mark.parametrize(("text", "match"), [
-    ('[encounters]\nsource = "x"\n', 'source = \'x\'; allowed "mitll-uncor", "table"'),
-    ('[encounters]\nn = 0\n[[arm]]\nname = "u"\nsaa = false\n', r"n = 0; allowed an integer 1-1000000"),
-    ('[[arm]]\nname = "skid"\n', "the first \\[\\[arm\\]\\] must be the unequipped one"),
-    ('[[arm]]\nname = "u"\nsaa = false\noverrides = {speed = 3}\n', "override 'speed'; allowed turn_mode"),
-    ('[[arm]]\nname = "u"\nsaa = false\noverrides = {profile = "nope"}\n', r"\[\[arm\]\] 'u': profile: .*nope"),
-])
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        ('[encounters]\nsource = "x"\n', 'source = \'x\'; allowed "mitll-uncor", "table"'),
+        ('[encounters]\nn = 0\n[[arm]]\nname = "u"\nsaa = false\n', r"n = 0; allowed an integer 1-1000000"),
+        ('[[arm]]\nname = "skid"\n', "the first \\[\\[arm\\]\\] must be the unequipped one"),
+        ('[[arm]]\nname = "u"\nsaa = false\noverrides = {speed = 3}\n', "override 'speed'; allowed turn_mode"),
+        ('[[arm]]\nname = "u"\nsaa = false\noverrides = {profile = "nope"}\n', r"\[\[arm\]\] 'u': profile: .*nope"),
+    ],
+)
 def test_bad_study_files(tmp_path, text, match):
     p = tmp_path / "s.toml"
     p.write_text(text)
@@ -66,8 +69,18 @@ def synthetic(n=400, seed=0):
     rows = []
     for i in range(n):
         for arm, y in (("unequipped", y0[i]), ("skid", y1[i])):
-            rows.append(dict(encounter=i, arm=arm, weight=w[i], flux_weight_m_s=flux[i], failed=False,
-                             nmac=bool(y), lowc=True, in_view=bool(i % 4)))
+            rows.append(
+                dict(
+                    encounter=i,
+                    arm=arm,
+                    weight=w[i],
+                    flux_weight_m_s=flux[i],
+                    failed=False,
+                    nmac=bool(y),
+                    lowc=True,
+                    in_view=bool(i % 4),
+                )
+            )
     return pd.DataFrame(rows), w * flux, y0, y1
 
 

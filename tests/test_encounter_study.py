@@ -40,8 +40,9 @@ def reduced_text(n: int = 3) -> str:
             if "saa" in arm:
                 lines.append(f"saa = {json.dumps(arm['saa'])}")
             if arm.get("overrides"):
-                lines.append("overrides = {" + ", ".join(f"{k} = {json.dumps(v)}" for k, v in arm["overrides"].items())
-                             + "}")
+                lines.append(
+                    "overrides = {" + ", ".join(f"{k} = {json.dumps(v)}" for k, v in arm["overrides"].items()) + "}"
+                )
     return "\n".join(lines) + "\n"
 
 
@@ -58,14 +59,17 @@ def test_uncor_study_file_keeps_its_syntax_and_names_schema_options():
     assert all(a["overrides"]["sensor.profile"] == "realistic" for a in s.arms)
 
 
-@pytest.mark.parametrize(("arm", "match"), [
-    ('overrides = {speed = 3}', r"'speed' is not an option"),
-    ('overrides = {turn_mode = "roll"}', r"autopilot.turn_mode = 'roll' is not allowed; choose one of skid, bank"),
-    ('overrides = {"intruder.behaviour" = "turning"}', r"intruder.behaviour: not allowed in an encounter-set"),
-    ('overrides = {"sensor.frame_rate_hz" = 7.0}', r"frame_rate_hz"),
-    ('overrides = {"saa.r0_rad" = -1.0}', r"saa.r0_rad"),
-    ('saa = "no"', r"saa = 'no'; allowed true or false"),
-])
+@pytest.mark.parametrize(
+    ("arm", "match"),
+    [
+        ("overrides = {speed = 3}", r"'speed' is not an option"),
+        ('overrides = {turn_mode = "roll"}', r"autopilot.turn_mode = 'roll' is not allowed; choose one of skid, bank"),
+        ('overrides = {"intruder.behaviour" = "turning"}', r"intruder.behaviour: not allowed in an encounter-set"),
+        ('overrides = {"sensor.frame_rate_hz" = 7.0}', r"frame_rate_hz"),
+        ('overrides = {"saa.r0_rad" = -1.0}', r"saa.r0_rad"),
+        ('saa = "no"', r"saa = 'no'; allowed true or false"),
+    ],
+)
 def test_bad_arms_get_one_line_errors(arm, match):
     text = reduced_text() + f'[[arm]]\nname = "x"\n{arm}\n'
     with pytest.raises(StudyError, match=match) as err:
@@ -73,15 +77,18 @@ def test_bad_arms_get_one_line_errors(arm, match):
     assert "\n" not in str(err.value) and str(err.value).startswith("u.toml:")
 
 
-@pytest.mark.parametrize(("old", "new", "match"), [
-    ('source = "mitll-uncor"', 'source = "x"', r"\[encounters\] source = 'x'; allowed mitll-uncor, table"),
-    ('model = "fwse"', 'model = "nope"', r"\[encounters\] model = 'nope'; allowed fwse"),
-    ('airspace_class = "O"', 'airspace_class = "E"', r"airspace_class = 'E'; allowed B, C, D, O"),
-    ("n = 3", "n = 0", r"\[encounters\] n = 0; allowed an integer 1-1000000"),
-    ("tca_s = [20, 25]", "tca_s = [20, 2]", r"tca_s\[1\] = 2; allowed an integer 20-600"),
-    ("airspeed_m_s = 20.0", "airspeed_m_s = 60.0", r"\[host\]"),
-    ('name = "unequipped"\nsaa = false', 'name = "unequipped"', "the first arm must be the unequipped one"),
-])
+@pytest.mark.parametrize(
+    ("old", "new", "match"),
+    [
+        ('source = "mitll-uncor"', 'source = "x"', r"\[encounters\] source = 'x'; allowed mitll-uncor, table"),
+        ('model = "fwse"', 'model = "nope"', r"\[encounters\] model = 'nope'; allowed fwse"),
+        ('airspace_class = "O"', 'airspace_class = "E"', r"airspace_class = 'E'; allowed B, C, D, O"),
+        ("n = 3", "n = 0", r"\[encounters\] n = 0; allowed an integer 1-1000000"),
+        ("tca_s = [20, 25]", "tca_s = [20, 2]", r"tca_s\[1\] = 2; allowed an integer 20-600"),
+        ("airspeed_m_s = 20.0", "airspeed_m_s = 60.0", r"\[host\]"),
+        ('name = "unequipped"\nsaa = false', 'name = "unequipped"', "the first arm must be the unequipped one"),
+    ],
+)
 def test_bad_encounter_and_host_fields_get_one_line_errors(old, new, match):
     text = reduced_text()
     assert old in text
@@ -128,10 +135,21 @@ def flown(tmp_path_factory):
     study = d / "reduced.toml"
     study.write_text(reduced_text())
     out = d / "r.sqlite"
-    cmd = [sys.executable, "-m", "study.cli", "mc", str(study), "--out", str(out), "--workers", "1", "--no-progress",
-           "--flight", "tests.test_mc_flights:slow_fly"]  # the real flight, 0.25 s slower: killed half way
-    proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+    cmd = [
+        sys.executable,
+        "-m",
+        "study.cli",
+        "mc",
+        str(study),
+        "--out",
+        str(out),
+        "--workers",
+        "1",
+        "--no-progress",
+        "--flight",
+        "tests.test_mc_flights:slow_fly",
+    ]  # the real flight, 0.25 s slower: killed half way
+    proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         seen = wait_for_rows(out, 2, timeout_s=90.0)
         assert seen >= 2 and proc.poll() is None, "the study committed nothing, or finished before the kill"
@@ -193,8 +211,13 @@ def test_report_of_an_encounter_set_store_reflies_the_stored_tracks_exactly(flow
     assert code == 0, stderr
     assert pdf.stat().st_size > 10_000 and "1 worst runs re-flown" in stdout
     pages = sorted(p.name for p in (tmp_path / "png").iterdir())
-    assert pages == ["01_summary.png", "02_risk_ratios.png", "03_geometry.png", "04_separation_cdf.png",
-                     "05_worst_1.png"]
+    assert pages == [
+        "01_summary.png",
+        "02_risk_ratios.png",
+        "03_geometry.png",
+        "04_separation_cdf.png",
+        "05_worst_1.png",
+    ]
     assert "does not reproduce" not in stderr  # the stored track flies the stored metrics bit for bit
 
 

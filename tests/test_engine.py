@@ -9,7 +9,7 @@ import pytest
 
 from study.encounter.engine import Outcome, run_encounter
 from study.encounter.scenario import load_scenario
-from study.world.vehicle import AircraftInit
+from study.world.flight.vehicle import AircraftInit
 
 
 @pytest.fixture(scope="module")
@@ -71,10 +71,16 @@ def _same(a, b) -> bool:
     return a == b or (isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b))
 
 
-@pytest.mark.parametrize("study, arms", [
-    ("example.toml", None),  # every arm: skid and bank, the calibrated and the near-ideal detector
-    ("stress.toml", ("turn: bank + roll compensation", "range: oracle (true range)", "atmosphere: crosswind 8 m/s")),
-])
+@pytest.mark.parametrize(
+    "study, arms",
+    [
+        ("example.toml", None),  # every arm: skid and bank, the calibrated and the near-ideal detector
+        (
+            "stress.toml",
+            ("turn: bank + roll compensation", "range: oracle (true range)", "atmosphere: crosswind 8 m/s"),
+        ),
+    ],
+)
 def test_metrics_only_recorder_gives_the_metrics_of_the_full_log(study, arms):
     """The Monte Carlo's metrics-only log: every metric identical (bit for bit) to the full log's, on encounters
     with and without an avoidance, both intruder models and the stress options that change the logged signals."""

@@ -11,10 +11,11 @@ import numpy as np
 import pytest
 
 from study.cli import main
-from study.world import calibration, sensor_profile
-from study.world.imaging import scene, silhouette
-from study.world.imaging.approach import fly_approach
-from study.world.sensor_profile import parse_profile
+from study.world.sensing.calibration import calibrate as calibration
+from study.world.sensing.calibration import sensor_profile
+from study.world.sensing.imaging import scene, silhouette
+from study.world.sensing.imaging.approach import fly_approach
+from study.world.sensing.sensor_profile import parse_profile
 
 FX = 672.2  # px/rad: the paper camera (1920 px over 110 deg)
 AREA_M2 = {"small_uav": 0.118, "ga_single": 3.894}  # the silhouettes' frontal areas (silhouette.py docstring)
@@ -29,8 +30,26 @@ def tiny_profile(tmp_path_factory):
     with pytest.MonkeyPatch.context() as mp:
         mp.setitem(calibration.APPROACH_FAITHFUL, "small_uav", (400.0, 60.0, 50.0))
         mp.setitem(calibration.APPROACH_FAITHFUL, "ga_single", (2000.0, 300.0, 100.0))
-        code = main(["sensor", "calibrate", "--name", "faithful_tiny", "--shape", "faithful", "--approaches", "1",
-                     "--sky-frames", "500", "--false-track-rule", "point", "--seed", "3", "--out", str(out)])
+        code = main(
+            [
+                "sensor",
+                "calibrate",
+                "--name",
+                "faithful_tiny",
+                "--shape",
+                "faithful",
+                "--approaches",
+                "1",
+                "--sky-frames",
+                "500",
+                "--false-track-rule",
+                "point",
+                "--seed",
+                "3",
+                "--out",
+                str(out),
+            ]
+        )
     assert code == 0
     return out
 
@@ -84,14 +103,24 @@ def test_fit_signal_is_the_frontal_area_in_closed_form(cname):
 def test_image_pipeline_in_the_loop_draws_the_profiles_silhouette(tiny_profile, monkeypatch):
     """With a faithful profile the in-the-loop camera renders the Cessna's silhouette at fx / R px per m; with an
     ellipse profile (realistic) it renders the ellipse."""
-    from study.world.camera_choice import make_sensor
-    from study.world.sensor import SensorParams
-    from study.world.state import AircraftState
+    from study.world.flight.state import AircraftState
+    from study.world.sensing.camera_choice import make_sensor
+    from study.world.sensing.sensor import SensorParams
 
     zero = np.zeros(3)
-    host = AircraftState(t_s=0.0, position_ned_m=np.array([0.0, 0.0, -300.0]), velocity_ned_m_s=zero,
-                         velocity_body_m_s=zero, roll_rad=0.0, pitch_rad=0.0, yaw_rad=0.0, body_rates_rad_s=zero,
-                         airspeed_m_s=20.0, alpha_rad=0.0, beta_rad=0.0)
+    host = AircraftState(
+        t_s=0.0,
+        position_ned_m=np.array([0.0, 0.0, -300.0]),
+        velocity_ned_m_s=zero,
+        velocity_body_m_s=zero,
+        roll_rad=0.0,
+        pitch_rad=0.0,
+        yaw_rad=0.0,
+        body_rates_rad_s=zero,
+        airspeed_m_s=20.0,
+        alpha_rad=0.0,
+        beta_rad=0.0,
+    )
     drawn = []
     render = scene.render
     monkeypatch.setattr(scene, "render", lambda *a, **k: (drawn.append(k.get("shape")), render(*a, **k))[1])

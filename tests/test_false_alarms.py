@@ -12,10 +12,10 @@ import pytest
 from scipy.stats import binomtest, poisson
 from scipy.stats import t as t_dist
 
-from study.world.calibration import FULL_FRAME_PX, SCENE_FRAMES, measure_false_alarms
-from study.world.imaging.approach import WINDOW_PX, watch_sky
-from study.world.sensor_fit import FalseAlarmMeasurement, onset_counts, poisson_interval
-from study.world.sensor_profile import BACKGROUNDS, load_profile
+from study.world.sensing.calibration.calibrate import FULL_FRAME_PX, SCENE_FRAMES, measure_false_alarms
+from study.world.sensing.calibration.sensor_fit import FalseAlarmMeasurement, onset_counts, poisson_interval
+from study.world.sensing.imaging.approach import WINDOW_PX, watch_sky
+from study.world.sensing.sensor_profile import BACKGROUNDS, load_profile
 
 
 @pytest.mark.parametrize("count", [0, 1, 4, 30])
@@ -57,7 +57,8 @@ def test_profile_stores_a_consistent_measurement():
         # The operating threshold is the rule's on the stored ladder: within budget from it on, not just below.
         rebuilt = FalseAlarmMeasurement(m.frames, m.exposure_h, np.array(m.ladder_tau), np.array(m.ladder_onsets))
         assert rebuilt.threshold_for(prof.false_track_budget_per_hour, prof.false_track_rule) == pytest.approx(
-            prof.threshold[bg])
+            prof.threshold[bg]
+        )
         assert rebuilt.rate(prof.threshold[bg])[1] == m.onsets
 
 
@@ -97,13 +98,17 @@ def test_remeasured_false_track_rate_covers_the_profile(bg):
     stored rate of the nearest lower rung with 2.5 times that rate: a pipeline or a profile that changed fails."""
     stored = load_profile("realistic").false_tracks_measured[bg]
     skies, per_sky = 30, SCENE_FRAMES
-    record = watch_sky(bg, skies * per_sky, (WINDOW_PX, WINDOW_PX), np.random.default_rng(2026),
-                       scene_frames=per_sky)
+    record = watch_sky(bg, skies * per_sky, (WINDOW_PX, WINDOW_PX), np.random.default_rng(2026), scene_frames=per_sky)
     sky_h = per_sky * 0.1 * WINDOW_PX**2 / FULL_FRAME_PX / 3600.0  # full-frame hours per sky
     rates = {t: c / stored.exposure_h for t, c in zip(stored.ladder_tau, stored.ladder_onsets, strict=True)}
     rung = min((t for t in rates if rates[t] * sky_h * skies <= 40.0), key=lambda t: 40.0 - rates[t] * sky_h * skies)
-    counts = np.array([onset_counts(record.statistic[record.run == i], record.run[record.run == i],
-                                    np.array([rung]))[0] for i in range(skies)], float)
+    counts = np.array(
+        [
+            onset_counts(record.statistic[record.run == i], record.run[record.run == i], np.array([rung]))[0]
+            for i in range(skies)
+        ],
+        float,
+    )
     half = t_dist.ppf(0.995, skies - 1) * counts.std(ddof=1) / math.sqrt(skies)
     lo, hi = (counts.mean() - half) / sky_h, (counts.mean() + half) / sky_h
     assert lo <= rates[rung] <= hi, f"{bg} tau {rung}: stored {rates[rung]:.0f}/h, new [{lo:.0f}, {hi:.0f}]"

@@ -8,9 +8,9 @@ import math
 
 import pytest
 
-from study.world import false_track_count as ftc
-from study.world.calibration import measure_false_alarms
-from study.world.sensor_profile import load_profile
+from study.world.sensing.calibration import false_track_count as ftc
+from study.world.sensing.calibration.calibrate import measure_false_alarms
+from study.world.sensing.sensor_profile import load_profile
 
 
 def test_exposure_matches_the_profile_measurement():
@@ -49,9 +49,17 @@ def test_pooled_adds_the_profile_count_and_bounds_zero_in_closed_form(tmp_path):
 
 
 def _chunk(k: int) -> str:
-    return json.dumps({"background": "blue_sky", "seed": 11, "chunk": k, "frames": 20_000,
-                       "taus": ftc.TAU_LADDER.tolist(), "onsets": [0] * len(ftc.TAU_LADDER),
-                       "settings": ftc.count_settings()})
+    return json.dumps(
+        {
+            "background": "blue_sky",
+            "seed": 11,
+            "chunk": k,
+            "frames": 20_000,
+            "taus": ftc.TAU_LADDER.tolist(),
+            "onsets": [0] * len(ftc.TAU_LADDER),
+            "settings": ftc.count_settings(),
+        }
+    )
 
 
 def test_a_corrupt_counts_file_is_one_line(tmp_path, capsys):

@@ -10,8 +10,8 @@ import tomllib
 import numpy as np
 import pytest
 
-from study.world import false_track_count as ftc
-from study.world.calibration import (
+from study.world.sensing.calibration import false_track_count as ftc
+from study.world.sensing.calibration.calibrate import (
     SCENE_FRAMES,
     TAU_LADDER,
     Calibration,
@@ -21,9 +21,9 @@ from study.world.calibration import (
     profile_toml,
     sky_seeds,
 )
-from study.world.imaging.approach import WINDOW_PX, watch_sky
-from study.world.sensor_fit import DetectionFit, FalseAlarmMeasurement, onset_counts
-from study.world.sensor_profile import BACKGROUNDS, parse_profile
+from study.world.sensing.calibration.sensor_fit import DetectionFit, FalseAlarmMeasurement, onset_counts
+from study.world.sensing.imaging.approach import WINDOW_PX, watch_sky
+from study.world.sensing.sensor_profile import BACKGROUNDS, parse_profile
 
 
 def _two_chunks(tmp_path, monkeypatch, bg="clutter", seed=5):
@@ -41,8 +41,16 @@ def test_pooled_chunks_are_their_frames_counted_together(tmp_path, monkeypatch):
     x = ftc.load_extra([out])[bg]
     assert (x.chunks, x.files, x.measurement.frames) == (2, (str(out),), 4 * SCENE_FRAMES)
     assert x.measurement.exposure_h == pytest.approx(exposure_h(4 * SCENE_FRAMES), rel=1e-12)
-    skies = [watch_sky(bg, 2 * SCENE_FRAMES, (WINDOW_PX, WINDOW_PX), np.random.default_rng(ftc.chunk_seed(5, bg, k)),
-                       scene_frames=SCENE_FRAMES) for k in range(2)]
+    skies = [
+        watch_sky(
+            bg,
+            2 * SCENE_FRAMES,
+            (WINDOW_PX, WINDOW_PX),
+            np.random.default_rng(ftc.chunk_seed(5, bg, k)),
+            scene_frames=SCENE_FRAMES,
+        )
+        for k in range(2)
+    ]
     runs = np.concatenate([s.run + 2 * k for k, s in enumerate(skies)])  # a sky's run never crosses into the next
     together = onset_counts(np.concatenate([s.statistic for s in skies]), runs, TAU_LADDER)
     np.testing.assert_array_equal(x.measurement.onsets, together)
@@ -56,8 +64,15 @@ def test_pooled_chunks_are_their_frames_counted_together(tmp_path, monkeypatch):
 
 
 def _row(**change):
-    row = {"background": "blue_sky", "seed": 11, "chunk": 0, "frames": 20_000, "taus": TAU_LADDER.tolist(),
-           "onsets": [0] * len(TAU_LADDER), "settings": ftc.count_settings()}
+    row = {
+        "background": "blue_sky",
+        "seed": 11,
+        "chunk": 0,
+        "frames": 20_000,
+        "taus": TAU_LADDER.tolist(),
+        "onsets": [0] * len(TAU_LADDER),
+        "settings": ftc.count_settings(),
+    }
     for key, value in change.items():
         if key.startswith("settings."):
             row["settings"] = {**row["settings"], key.split(".", 1)[1]: value}
@@ -66,14 +81,17 @@ def _row(**change):
     return json.dumps(row)
 
 
-@pytest.mark.parametrize(("change", "field"), [
-    ({"settings.window_px": 128}, "settings.window_px is 128, the calibration's is 256"),
-    ({"settings.hmm_lambda": 0.9}, "settings.hmm_lambda is 0.9"),
-    ({"taus": TAU_LADDER[:-1].tolist()}, "taus must be the calibration's ladder (4 to 30.5 step 0.25"),
-    ({"taus": (TAU_LADDER + 0.1).tolist()}, "taus must be the calibration's ladder"),
-    ({"background": "fog"}, "background 'fog' must be one of blue_sky, clutter"),
-    ({"settings": None}, "settings missing"),
-])
+@pytest.mark.parametrize(
+    ("change", "field"),
+    [
+        ({"settings.window_px": 128}, "settings.window_px is 128, the calibration's is 256"),
+        ({"settings.hmm_lambda": 0.9}, "settings.hmm_lambda is 0.9"),
+        ({"taus": TAU_LADDER[:-1].tolist()}, "taus must be the calibration's ladder (4 to 30.5 step 0.25"),
+        ({"taus": (TAU_LADDER + 0.1).tolist()}, "taus must be the calibration's ladder"),
+        ({"background": "fog"}, "background 'fog' must be one of blue_sky, clutter"),
+        ({"settings": None}, "settings missing"),
+    ],
+)
 def test_a_mismatching_file_is_rejected_in_one_line(tmp_path, capsys, change, field):
     from study.cli import main
 
@@ -107,6 +125,7 @@ def test_a_chunk_counted_twice_is_rejected(tmp_path):
 def test_threshold_rule_on_a_pooled_ladder_in_closed_form():
     """Own count: 1 onset at 8.25 and 8.5 in 0.263 h (3.8 / h) puts the threshold at 8.75. Pooled with 4 more at
     8.25 and 3 more at 8.5 in 3.02 h: 5 / 3.283 h = 1.52 <= 1.7 at 8.25, 12 / 3.283 = 3.65 > 1.7 at 8.0, so 8.25."""
+
     def ladder(counts: dict) -> np.ndarray:
         return np.array([counts.get(float(t), 0) if t > 7.9 else 1000 for t in TAU_LADDER])
 
@@ -120,8 +139,9 @@ def test_threshold_rule_on_a_pooled_ladder_in_closed_form():
     assert pooled.threshold_for(1.7) == 8.25
     assert pooled.rate(8.25)[:2] == (pytest.approx(5 / hours), 5)
     # A split track higher up (2 onsets at 9.0 in the extra count, 0.61 / h) does not move it: within budget.
-    bump = own.pooled(FalseAlarmMeasurement(3_440_000, extra.exposure_h, TAU_LADDER,
-                                            ladder({8.0: 9, 8.25: 4, 8.5: 3, 9.0: 2})))
+    bump = own.pooled(
+        FalseAlarmMeasurement(3_440_000, extra.exposure_h, TAU_LADDER, ladder({8.0: 9, 8.25: 4, 8.5: 3, 9.0: 2}))
+    )
     assert bump.threshold_for(1.7) == 8.25 and bump.threshold_for(0.5) == 9.25
     with pytest.raises(ValueError, match="ladders differ"):
         own.pooled(FalseAlarmMeasurement(1, 1.0, TAU_LADDER[1:], np.zeros(len(TAU_LADDER) - 1, int)))
@@ -131,8 +151,11 @@ def test_profile_records_the_pooled_count_and_its_sources(tmp_path):
     """profile_toml of a pooled calibration reads back: the pooled numbers where the model reads them, the files,
     chunks and frames pooled, and the own count apart (so further files pool with it, not with themselves)."""
     own = FalseAlarmMeasurement(300_000, exposure_h(300_000), TAU_LADDER, np.where(TAU_LADDER < 8.3, 7, 1))
-    extra = ExtraCounts(FalseAlarmMeasurement(3_440_000, exposure_h(3_440_000), TAU_LADDER,
-                                              np.where(TAU_LADDER < 8.3, 50, 0)), ("docs/data/a.jsonl",), 172)
+    extra = ExtraCounts(
+        FalseAlarmMeasurement(3_440_000, exposure_h(3_440_000), TAU_LADDER, np.where(TAU_LADDER < 8.3, 50, 0)),
+        ("docs/data/a.jsonl",),
+        172,
+    )
     cal = Calibration(fx_px=1000.0, budget_per_hour=1.7, acquisition=3)
     for bg in BACKGROUNDS:
         cal.own_false_alarms[bg], cal.extra[bg] = own, extra
@@ -159,7 +182,7 @@ def test_false_tracks_command_on_the_stored_counts(capsys):
     from pathlib import Path
 
     from study.cli import main
-    from study.world.sensor_profile import load_profile
+    from study.world.sensing.sensor_profile import load_profile
 
     data = Path(__file__).resolve().parents[1] / "docs" / "data"
     prof = load_profile("realistic")
@@ -176,8 +199,10 @@ def test_false_tracks_command_on_the_stored_counts(capsys):
         rate = _upper_95 if prof.false_track_rule == "upper" else (lambda c, h: c / h)
         first = max(i for i, c in enumerate(counts) if rate(c, hours) > budget) + 1
         tau = prof.false_tracks_measured[bg].ladder_tau[first]
-        assert (f"threshold {tau:.2f} (budget 1.7/h, {prof.false_track_rule} rule): {counts[first]} false tracks, "
-                f"{counts[first] / hours:.2f} per hour") in out
+        assert (
+            f"threshold {tau:.2f} (budget 1.7/h, {prof.false_track_rule} rule): {counts[first]} false tracks, "
+            f"{counts[first] / hours:.2f} per hour"
+        ) in out
 
 
 def _upper_95(count: int, hours: float) -> float:

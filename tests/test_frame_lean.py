@@ -13,10 +13,10 @@ from study.encounter.engine import column
 from study.encounter.metrics import avoidance_intervals, count_mode_switches, cylinder_violated
 from study.errors import AircraftDiverged
 from study.units import FT_M
-from study.world.aircraft import DivergenceLimits, JSBSimAircraft
-from study.world.geodesy import GeodeticOrigin, LocalFrame
-from study.world.properties import make_reader
-from study.world.state import AircraftState
+from study.world.flight.aircraft import DivergenceLimits, JSBSimAircraft
+from study.world.flight.geodesy import GeodeticOrigin, LocalFrame
+from study.world.flight.properties import make_reader
+from study.world.flight.state import AircraftState
 
 _SPECIALS = (math.nan, math.inf, -math.inf, -0.0, 0.0, 5e-324, 1e308)
 
@@ -63,8 +63,14 @@ def _outcome(check, sample):
     return None
 
 
-@pytest.mark.parametrize("limits", [DivergenceLimits(), DivergenceLimits(stall_hold_s=0.0),
-                                    DivergenceLimits(min_agl_m=math.nan, alpha_stall_rad=0.05)])
+@pytest.mark.parametrize(
+    "limits",
+    [
+        DivergenceLimits(),
+        DivergenceLimits(stall_hold_s=0.0),
+        DivergenceLimits(min_agl_m=math.nan, alpha_stall_rad=0.05),
+    ],
+)
 def test_fast_divergence_check_equals_the_full_check(limits):
     rng = np.random.default_rng(5)
     a, b = _bare_aircraft(limits), _bare_aircraft(limits)
@@ -93,9 +99,17 @@ def _state_reference(ac: JSBSimAircraft, sample: list[float]) -> AircraftState:
     t, ex, ey, ez = sample[:4]
     n, e, d = ac.frame.ned_tuple_from_ecef(ex, ey, ez)
     return AircraftState(
-        t_s=t - ac._t0_s, position_ned_m=np.array((n, e, d)), velocity_ned_m_s=np.array(sample[4:7]),
-        velocity_body_m_s=np.array(sample[7:10]), roll_rad=sample[10], pitch_rad=sample[11], yaw_rad=sample[12],
-        body_rates_rad_s=np.array(sample[13:16]), airspeed_m_s=sample[16], alpha_rad=sample[17], beta_rad=sample[18],
+        t_s=t - ac._t0_s,
+        position_ned_m=np.array((n, e, d)),
+        velocity_ned_m_s=np.array(sample[4:7]),
+        velocity_body_m_s=np.array(sample[7:10]),
+        roll_rad=sample[10],
+        pitch_rad=sample[11],
+        yaw_rad=sample[12],
+        body_rates_rad_s=np.array(sample[13:16]),
+        airspeed_m_s=sample[16],
+        alpha_rad=sample[17],
+        beta_rad=sample[18],
     )
 
 
@@ -115,8 +129,9 @@ def test_lean_state_equals_the_constructed_state():
 
 def test_own_state_copies_every_field_of_own_state():
     rng = np.random.default_rng(2)
-    st = AircraftState(0.5, *(rng.normal(size=3) for _ in range(3)), 0.1, 0.2, 0.3, rng.normal(size=3), 20.0, 0.05,
-                       0.01)
+    st = AircraftState(
+        0.5, *(rng.normal(size=3) for _ in range(3)), 0.1, 0.2, 0.3, rng.normal(size=3), 20.0, 0.05, 0.01
+    )
     own = st.own_state()
     assert type(own) is OwnState and set(own.__dict__) == field_names(OwnState)
     assert own == OwnState(**{name: getattr(st, name) for name in field_names(OwnState)})
@@ -175,8 +190,9 @@ def _violated_reference(rel, horizontal_m, vertical_m):
     if p.shape[0] > 1:
         frac = np.linspace(0.0, 1.0, 21)[:-1]
         start, step = p[:-1], np.diff(p, axis=0)
-        near = ((np.hypot(start[:, 0], start[:, 1]) - np.hypot(step[:, 0], step[:, 1]) < horizontal_m + 1e-3)
-                & (np.abs(start[:, 2]) - np.abs(step[:, 2]) < vertical_m + 1e-3))
+        near = (np.hypot(start[:, 0], start[:, 1]) - np.hypot(step[:, 0], step[:, 1]) < horizontal_m + 1e-3) & (
+            np.abs(start[:, 2]) - np.abs(step[:, 2]) < vertical_m + 1e-3
+        )
         start, step = start[near], step[near]
         p = np.vstack([(start[:, None, :] + frac[None, :, None] * step[:, None, :]).reshape(-1, 3), rel[-1:]])
     return bool(np.any((np.hypot(p[:, 0], p[:, 1]) < horizontal_m) & (np.abs(p[:, 2]) < vertical_m)))
@@ -198,15 +214,25 @@ def test_cylinder_check_looking_at_the_samples_first_gives_the_same_answer():
     assert 200 < inside < 1300  # both answers occur
 
 
-
 def test_true_bearing_equals_rows_then_rotate():
     from saa_core.conventions import bearing_from_body_xyz, body_from_ned_rows, rotate
     from study.encounter.engine import true_bearing
 
     rng = np.random.default_rng(13)
     for _ in range(3000):
-        hs = AircraftState(0.0, rng.normal(0.0, 300.0, 3), np.zeros(3), np.zeros(3), float(rng.uniform(-1.5, 1.5)),
-                           float(rng.uniform(-0.7, 0.7)), float(rng.uniform(-4.0, 4.0)), np.zeros(3), 20.0, 0.0, 0.0)
+        hs = AircraftState(
+            0.0,
+            rng.normal(0.0, 300.0, 3),
+            np.zeros(3),
+            np.zeros(3),
+            float(rng.uniform(-1.5, 1.5)),
+            float(rng.uniform(-0.7, 0.7)),
+            float(rng.uniform(-4.0, 4.0)),
+            np.zeros(3),
+            20.0,
+            0.0,
+            0.0,
+        )
         target = hs.position_ned_m + rng.normal(0.0, 800.0, 3)
         n, e, d = (float(a) - float(b) for a, b in zip(target, hs.position_ned_m, strict=True))
         want = bearing_from_body_xyz(*rotate(body_from_ned_rows(hs.roll_rad, hs.pitch_rad, hs.yaw_rad), n, e, d))
@@ -215,7 +241,7 @@ def test_true_bearing_equals_rows_then_rotate():
 
 
 def test_controls_are_the_surface_reads_under_their_log_names():
-    from study.world.aircraft import _SURFACE_NAMES
+    from study.world.flight.aircraft import _SURFACE_NAMES
 
     ac = object.__new__(JSBSimAircraft)
     values = [0.1, -0.2, 0.03, 0.7]
@@ -269,7 +295,7 @@ def test_an_intruder_flown_ahead_flies_and_fails_as_one_advanced_every_frame(mon
 
     from study.encounter import engine
     from study.encounter.scenario import load_scenario
-    from study.world.vehicle import AircraftInit
+    from study.world.flight.vehicle import AircraftInit
 
     # the intruder's line descends at 10 deg from 40 m: it reaches the 20 m AGL limit about 6 s in
     sc = load_scenario("paper-1-head-on")

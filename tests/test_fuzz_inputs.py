@@ -15,12 +15,16 @@ from study.mc.studyfile import StudyError, load_study
 
 STUDY_DIR = Path(__file__).resolve().parents[1] / "study" / "studies"
 # every saa mc study file: sampled studies ([study]) and encounter sets ([encounters], e.g. uncor.toml)
-FILES = sorted(SCENARIO_DIR.glob("*.toml")) + [p for p in sorted(STUDY_DIR.glob("*.toml"))
-                                               if {"study", "encounters"} & set(tomllib.loads(p.read_text()))]
+FILES = sorted(SCENARIO_DIR.glob("*.toml")) + [
+    p for p in sorted(STUDY_DIR.glob("*.toml")) if {"study", "encounters"} & set(tomllib.loads(p.read_text()))
+]
 # No shipped scenario gives the host a route; this one is the head-on with two waypoints, so that every point and
 # coordinate of [host] waypoints_ned_m is fuzzed too.
-ROUTE_FILE = ("head-on-route.toml", SCENARIO_DIR / "paper-1-head-on.toml",
-              {"waypoints_ned_m": [[500.0, 0.0, -300.0], [500.0, 1500.0, -300.0]]})
+ROUTE_FILE = (
+    "head-on-route.toml",
+    SCENARIO_DIR / "paper-1-head-on.toml",
+    {"waypoints_ned_m": [[500.0, 0.0, -300.0], [500.0, 1500.0, -300.0]]},
+)
 CASES = [(f.name, f, {}) for f in FILES] + [ROUTE_FILE]
 UNKNOWN = "zz_not_a_field"
 _MISSING = object()

@@ -3,9 +3,9 @@ import math
 import numpy as np
 import pytest
 
-from study.world.guidance import PathFollower, StraightPath, WaypointPath
-from study.world.kinematic import KinematicAircraft
-from study.world.vehicle import AircraftInit
+from study.world.flight.guidance import PathFollower, StraightPath, WaypointPath
+from study.world.flight.kinematic import KinematicAircraft
+from study.world.flight.vehicle import AircraftInit
 
 NORTH = StraightPath((0.0, 0.0, -100.0), course_rad=0.0)
 
@@ -87,5 +87,10 @@ def test_along_m_is_the_projections_arc_length():
     for path in (line, polyline):
         for p in rng.uniform(-500.0, 500.0, size=(40, 3)):
             assert path.along_m(p) == path.project(p)[0]
-    assert line.along_m((10.0 + math.cos(0.7) * math.cos(0.05) * 50.0, -5.0 + math.sin(0.7) * math.cos(0.05) * 50.0,
-                         -100.0 - math.sin(0.05) * 50.0)) == pytest.approx(50.0, abs=1e-9)
+    assert line.along_m(
+        (
+            10.0 + math.cos(0.7) * math.cos(0.05) * 50.0,
+            -5.0 + math.sin(0.7) * math.cos(0.05) * 50.0,
+            -100.0 - math.sin(0.05) * 50.0,
+        )
+    ) == pytest.approx(50.0, abs=1e-9)

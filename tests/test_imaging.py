@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from study.world.imaging import scene
-from study.world.imaging.cmo import cmo, detect_cmo
-from study.world.imaging.hmm import HMMDesign, HMMFilterBank
+from study.world.sensing.imaging import scene
+from study.world.sensing.imaging.cmo import cmo, detect_cmo
+from study.world.sensing.imaging.hmm import HMMDesign, HMMFilterBank
 
 
 def _centroid(signal: np.ndarray) -> tuple[float, float]:

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from study.errors import AircraftDiverged, PropertyCatalogError, SAAStudyError
-from study.world import properties as P
-from study.world.aircraft import DivergenceLimits, JSBSimAircraft
-from study.world.geodesy import GeodeticOrigin, LocalFrame
-from study.world.vehicle import AircraftInit
+from study.world.flight import properties as P
+from study.world.flight.aircraft import DivergenceLimits, JSBSimAircraft
+from study.world.flight.geodesy import GeodeticOrigin, LocalFrame
+from study.world.flight.vehicle import AircraftInit
 
 V_HOST_M_S = 20.0  # the paper's host speed
 ALT_M = 500.0
@@ -204,8 +204,11 @@ def test_clock_is_the_exact_sum_of_the_frames_flown(host):
         for _ in range(n):
             host.advance(dt)
             steps = round(dt * host.rate_hz)
-            exact += Fraction(dt) if abs(Fraction(dt) * host.rate_hz - steps) < Fraction(1, 10**6) else \
-                Fraction(steps, round(host.rate_hz))
+            exact += (
+                Fraction(dt)
+                if abs(Fraction(dt) * host.rate_hz - steps) < Fraction(1, 10**6)
+                else Fraction(steps, round(host.rate_hz))
+            )
             assert host.time_s == float(exact)
     host.reset(host_init())
     for _ in range(400):
@@ -215,7 +218,7 @@ def test_clock_is_the_exact_sum_of_the_frames_flown(host):
 
 # --- the per-sample reads (property nodes bound once) against JSBSim's by-name reads ---
 def test_bound_property_reads_equal_jsbsim_by_name_reads_bit_for_bit(host):
-    from study.world.aircraft import _SAMPLE_PROPS, _SURFACE_NAMES
+    from study.world.flight.aircraft import _SAMPLE_PROPS, _SURFACE_NAMES
 
     host.reset(host_init())
     host.command_rates(0.05, -0.1)  # a manoeuvre: every sampled value and surface moves
@@ -240,6 +243,14 @@ def test_a_frame_flown_at_once_equals_the_same_steps_flown_in_halves():
         for k in range(20):
             st = host.advance(dt)
             if dt == 0.1 or k % 2:
-                frames.append(np.concatenate([st.position_ned_m, st.velocity_body_m_s, st.body_rates_rad_s,
-                                              [st.roll_rad, st.pitch_rad, st.yaw_rad, st.airspeed_m_s]]))
+                frames.append(
+                    np.concatenate(
+                        [
+                            st.position_ned_m,
+                            st.velocity_body_m_s,
+                            st.body_rates_rad_s,
+                            [st.roll_rad, st.pitch_rad, st.yaw_rad, st.airspeed_m_s],
+                        ]
+                    )
+                )
     assert np.array_equal(np.array(whole[:10]), np.array(halves))

@@ -15,8 +15,8 @@ from study.encounter import metrics
 from study.encounter.engine import run_encounter
 from study.encounter.metrics import NMAC_HORIZONTAL_M
 from study.encounter.reference import crossing_reference, head_on_reference, reference_scenario
-from study.world.kinematic import KinematicAircraft
-from study.world.vehicle import AircraftInit
+from study.world.flight.kinematic import KinematicAircraft
+from study.world.flight.vehicle import AircraftInit
 
 P = SAAParams()
 

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from study.encounter.intruder import air_mass_state
-from study.world import properties as P
-from study.world.aircraft import JSBSimAircraft
-from study.world.geodesy import GeodeticOrigin
-from study.world.guidance import PathFollower, StraightPath
-from study.world.vehicle import AircraftInit
+from study.world.flight import properties as P
+from study.world.flight.aircraft import JSBSimAircraft
+from study.world.flight.geodesy import GeodeticOrigin
+from study.world.flight.guidance import PathFollower, StraightPath
+from study.world.flight.vehicle import AircraftInit
 
 ORIGIN = GeodeticOrigin(lat_rad=math.radians(47.0), lon_rad=math.radians(8.0), height_m=0.0, terrain_height_m=0.0)
 INIT = AircraftInit("host_uav", (0.0, 0.0, -500.0), 0.0, 0.0, 20.0)
@@ -68,4 +68,3 @@ def test_saa_command_switches_the_xml_law_off_and_back_on():
     assert (ac.io.read(P.AP_PITCH_RATE_CMD), ac.io.read(P.AP_YAW_RATE_CMD)) == (0.1, -0.2)
     state = ac.advance(0.1)
     assert ac.follow_path(follower, state) == follower.command(state)  # back on: this frame computed in Python
-

@@ -60,8 +60,14 @@ def assert_meets_template(cmd: Command, t: float) -> None:
 
 def test_registry_names_and_types():
     assert LOGIC_NAMES[:3] == ("envelope", "fixed_turn", "constant_bearing")
-    assert set(LOGIC_NAMES[3:]) == {"envelope_memory", "envelope_wait", "envelope_hysteresis", "envelope_horizontal",
-                                    "envelope_combined", "envelope_looming"}
+    assert set(LOGIC_NAMES[3:]) == {
+        "envelope_memory",
+        "envelope_wait",
+        "envelope_hysteresis",
+        "envelope_horizontal",
+        "envelope_combined",
+        "envelope_looming",
+    }
     assert isinstance(make_logic("envelope", P, CAMERA), Supervisor)
     assert isinstance(make_logic("fixed_turn", P, CAMERA), FixedTurnRule)
     assert isinstance(make_logic("constant_bearing", P, CAMERA), ConstantBearingRule)

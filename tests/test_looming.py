@@ -13,8 +13,8 @@ from saa_core.params import SAAParams
 from saa_core.supervisor import Mode
 from saa_core.types import Bearing
 from saa_core.variants import EnvelopeVariant
-from study.world.sensor import CameraSensor, SensorParams, undistort_to_bearing
-from study.world.state import AircraftState
+from study.world.flight.state import AircraftState
+from study.world.sensing.sensor import CameraSensor, SensorParams, undistort_to_bearing
 from tests.test_logic_template import DT, WAYPOINT, own
 
 SPAN_M = 11.0  # a GA intruder
@@ -86,9 +86,19 @@ def test_noisy_sizes_give_an_unbiased_tau_with_an_honest_standard_error():
 
 def _host_at_origin():
     v = np.array([20.0, 0.0, 0.0])
-    return AircraftState(t_s=0.0, position_ned_m=np.zeros(3), velocity_ned_m_s=v, velocity_body_m_s=v,
-                         roll_rad=0.0, pitch_rad=0.0, yaw_rad=0.0, body_rates_rad_s=np.zeros(3), airspeed_m_s=20.0,
-                         alpha_rad=0.0, beta_rad=0.0)
+    return AircraftState(
+        t_s=0.0,
+        position_ned_m=np.zeros(3),
+        velocity_ned_m_s=v,
+        velocity_body_m_s=v,
+        roll_rad=0.0,
+        pitch_rad=0.0,
+        yaw_rad=0.0,
+        body_rates_rad_s=np.zeros(3),
+        airspeed_m_s=20.0,
+        alpha_rad=0.0,
+        beta_rad=0.0,
+    )
 
 
 def test_sensor_reports_the_angular_size_with_its_noise_and_no_size_below_two_pixels():
@@ -139,12 +149,17 @@ def test_looming_variant_triggers_early_on_a_collision_and_not_on_a_clear_miss()
     params, camera = SAAParams(), PinholeCamera()
     # Collision course, 60 m/s closing from 1200 m: the looming trigger acts once tau < 20 s, long before the
     # envelope's radius reaches r_th; a turn away (left, the intruder drifts right) at the full yaw rate.
-    hit = _fly_variant(EnvelopeVariant(params, camera, memory=True, wait=True, looming=True),
-                       (1200.0, 0.5, 0.0), (-40.0, 0.0, 0.0), 4.0)
+    hit = _fly_variant(
+        EnvelopeVariant(params, camera, memory=True, wait=True, looming=True),
+        (1200.0, 0.5, 0.0),
+        (-40.0, 0.0, 0.0),
+        4.0,
+    )
     first = next(k for k, c in enumerate(hit) if c.mode is Mode.AVOID)
     assert first * DT < 2.0  # window of 1.5 s needed; the plain envelope needs (r_th - r0) / eps0 updates
-    plain = _fly_variant(EnvelopeVariant(params, camera, memory=True, wait=True),
-                         (1200.0, 0.5, 0.0), (-40.0, 0.0, 0.0), 4.0)
+    plain = _fly_variant(
+        EnvelopeVariant(params, camera, memory=True, wait=True), (1200.0, 0.5, 0.0), (-40.0, 0.0, 0.0), 4.0
+    )
     assert all(c.mode is not Mode.AVOID for c in plain[: first + 1])
     assert hit[first].yaw_rate_rad_s == pytest.approx(-params.yaw_rate_limit_rad_s)  # drifts right: turn left
 

@@ -46,11 +46,22 @@ def fake_fly(record, arm, seed):
     g = record["geometry"]
     sep = math.hypot(g["miss_horizontal_m"], g["miss_vertical_m"]) * (1.0 + 0.1 * arm["arm_id"])
     rng = np.random.default_rng(seed)
-    return {"min_separation_m": sep, "t_min_s": g["time_to_cpa_s"], "horizontal_sep_m": abs(g["miss_horizontal_m"]),
-            "vertical_sep_m": abs(g["miss_vertical_m"]), "nmac": sep < 40.0, "lowc": True,
-            "maneuvered": bool(arm["saa_enabled"]), "avoid_start_s": math.nan, "avoid_stop_s": math.nan,
-            "n_switches": int(rng.integers(0, 5)), "max_path_deviation_m": float(rng.uniform(0, 100)),
-            "time_to_rejoin_s": math.nan, "outcome": "completed", "noise": float(rng.normal())}
+    return {
+        "min_separation_m": sep,
+        "t_min_s": g["time_to_cpa_s"],
+        "horizontal_sep_m": abs(g["miss_horizontal_m"]),
+        "vertical_sep_m": abs(g["miss_vertical_m"]),
+        "nmac": sep < 40.0,
+        "lowc": True,
+        "maneuvered": bool(arm["saa_enabled"]),
+        "avoid_start_s": math.nan,
+        "avoid_stop_s": math.nan,
+        "n_switches": int(rng.integers(0, 5)),
+        "max_path_deviation_m": float(rng.uniform(0, 100)),
+        "time_to_rejoin_s": math.nan,
+        "outcome": "completed",
+        "noise": float(rng.normal()),
+    }
 
 
 def slow_fly(record, arm, seed):
@@ -70,8 +81,9 @@ def test_unequipped_kinematic_flight_meets_the_sampled_cpa():
         assert set(METRICS) <= set(out)
         # level straight lines: the 3-D CPA is the sampled one (closest_approach refines inside the 0.1 s frames)
         assert out["t_min_s"] == pytest.approx(g["time_to_cpa_s"], abs=1e-6)
-        assert out["min_separation_m"] == pytest.approx(math.hypot(g["miss_horizontal_m"], g["miss_vertical_m"]),
-                                                        abs=1e-6)
+        assert out["min_separation_m"] == pytest.approx(
+            math.hypot(g["miss_horizontal_m"], g["miss_vertical_m"]), abs=1e-6
+        )
         assert out["horizontal_sep_m"] == pytest.approx(abs(g["miss_horizontal_m"]), abs=1e-6)
         assert out["maneuvered"] is False and math.isnan(out["avoid_start_s"])
         assert out["max_path_deviation_m"] == pytest.approx(0.0, abs=1e-6)

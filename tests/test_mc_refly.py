@@ -66,8 +66,12 @@ def stores(tmp_path_factory):
 
     tmp = tmp_path_factory.mktemp("refly")
     out = {}
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=":0") as cluster, Client(cluster) as client:
+    with (
+        LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=":0"
+        ) as cluster,
+        Client(cluster) as client,
+    ):
         for dynamics, arms in (("jsbsim", JSBSIM_ARMS), ("kinematic", KINEMATIC_ARMS)):
             path = tmp / f"{dynamics}.toml"
             path.write_text(TINY.replace("DYNAMICS", dynamics) + arms)
@@ -118,9 +122,25 @@ def test_report_cli_writes_one_page_per_figure(stores, tmp_path):
     path = stores["jsbsim"]
     pdf, png = tmp_path / "study.pdf", tmp_path / "png"
     worst = 2
-    proc = subprocess.run([sys.executable, "-m", "study.cli", "report", str(path), "-o", str(pdf), "--worst",
-                           str(worst), "--png-dir", str(png)],
-                          cwd=ROOT, capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "study.cli",
+            "report",
+            str(path),
+            "-o",
+            str(pdf),
+            "--worst",
+            str(worst),
+            "--png-dir",
+            str(png),
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 0, proc.stderr
     # summary, separation CDF, arm rates, one sensitivity page (turn_mode), one failure map, the worst runs
     expected = 3 + 1 + 1 + worst
@@ -183,7 +203,10 @@ def test_metric_differences_is_exact_and_only_over_stored_metrics():
     stored = {"min_separation_m": 12.5, "t_min_s": math.nan, "nmac": True, "n_switches": 2}
     assert metric_differences(stored, {**stored, "added_later_m": 1.0}) == {}
     flown = {**stored, "min_separation_m": math.nextafter(12.5, 13.0), "nmac": 1}
-    assert metric_differences(stored, flown) == {"min_separation_m": (12.5, math.nextafter(12.5, 13.0)),
-                                                 "nmac": (True, 1)}
+    assert metric_differences(stored, flown) == {
+        "min_separation_m": (12.5, math.nextafter(12.5, 13.0)),
+        "nmac": (True, 1),
+    }
     assert metric_differences(stored, {k: v for k, v in stored.items() if k != "n_switches"}) == {
-        "n_switches": (2, "<missing>")}
+        "n_switches": (2, "<missing>")
+    }

@@ -17,9 +17,29 @@ ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "study" / "studies" / "example.toml"
 N_ENCOUNTERS = 3  # x 4 arms (unequipped, near-ideal-detector, skid, bank) = 12 real flights
 
-COMPARED = ("encounter_index", "arm_id", "seed", "threatening", "inputs_json", "status", "error", "min_separation_m",
-            "t_min_s", "horizontal_sep_m", "vertical_sep_m", "nmac", "lowc", "maneuvered", "avoid_start_s",
-            "avoid_stop_s", "n_switches", "max_path_deviation_m", "time_to_rejoin_s", "outcome", "metrics_json")
+COMPARED = (
+    "encounter_index",
+    "arm_id",
+    "seed",
+    "threatening",
+    "inputs_json",
+    "status",
+    "error",
+    "min_separation_m",
+    "t_min_s",
+    "horizontal_sep_m",
+    "vertical_sep_m",
+    "nmac",
+    "lowc",
+    "maneuvered",
+    "avoid_start_s",
+    "avoid_stop_s",
+    "n_switches",
+    "max_path_deviation_m",
+    "time_to_rejoin_s",
+    "outcome",
+    "metrics_json",
+)
 
 
 def content(path):
@@ -40,11 +60,11 @@ def test_distributed_cluster_matches_local_run_bit_for_bit(reference, tmp_path):
     from distributed import LocalCluster
 
     out = tmp_path / "dist.sqlite"
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=":0") as cluster:
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=":0"
+    ) as cluster:
         assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
-        res = run_study(EXAMPLE, out, scheduler=cluster.scheduler_address, max_encounters=N_ENCOUNTERS,
-                        progress=False)
+        res = run_study(EXAMPLE, out, scheduler=cluster.scheduler_address, max_encounters=N_ENCOUNTERS, progress=False)
     assert res.ok == 12
     got = content(out)
     assert got == reference
@@ -71,11 +91,24 @@ def test_batch_size_keeps_two_tasks_per_worker_thread_and_a_ceiling():
 
 def test_sigkill_mid_study_then_resume_loses_and_duplicates_nothing(reference, tmp_path):
     out = tmp_path / "killed.sqlite"
-    cmd = [sys.executable, "-m", "study.cli", "mc", str(EXAMPLE), "--out", str(out), "--workers", "2",
-           "--encounters", str(N_ENCOUNTERS), "--no-progress", "--flight", "tests.test_mc_flights:slow_fly"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "study.cli",
+        "mc",
+        str(EXAMPLE),
+        "--out",
+        str(out),
+        "--workers",
+        "2",
+        "--encounters",
+        str(N_ENCOUNTERS),
+        "--no-progress",
+        "--flight",
+        "tests.test_mc_flights:slow_fly",
+    ]
     # own session, so the kill reaches the study process and its worker processes (as a killed batch job would)
-    proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         seen = wait_for_rows(out, 3, timeout_s=60.0)
         assert seen >= 3, "the study committed nothing within 60 s"

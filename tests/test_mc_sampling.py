@@ -46,23 +46,28 @@ def closed_form_cpa(p_h0, v_h, p_i0, v_i):
     return t, math.hypot(r[0], r[1]), -r[2]
 
 
-@pytest.mark.parametrize("direction", [
-    'relative_heading_rad = {dist = "uniform", low = -3.14, high = 3.14}',
-    'approach_bearing_rad = {dist = "uniform", low = -1.5, high = 1.5}',
-])
+@pytest.mark.parametrize(
+    "direction",
+    [
+        'relative_heading_rad = {dist = "uniform", low = -3.14, high = 3.14}',
+        'approach_bearing_rad = {dist = "uniform", low = -1.5, high = 1.5}',
+    ],
+)
 def test_back_propagated_states_meet_the_sampled_miss_at_the_sampled_time(direction):
     s = study(direction)
     for rec in sample_encounters(s, 60):
         host, intr = aircraft_init(rec["host"]), aircraft_init(rec["intruder"])
         g = rec["geometry"]
-        t, horiz, vert = closed_form_cpa(host.position_ned_m, host.velocity_ned_m_s(), intr.position_ned_m,
-                                         intr.velocity_ned_m_s())
+        t, horiz, vert = closed_form_cpa(
+            host.position_ned_m, host.velocity_ned_m_s(), intr.position_ned_m, intr.velocity_ned_m_s()
+        )
         assert t == pytest.approx(g["time_to_cpa_s"], abs=1e-9)
         assert horiz == pytest.approx(abs(g["miss_horizontal_m"]), abs=1e-6)
         assert vert == pytest.approx(g["miss_vertical_m"], abs=1e-6)
         # flying forward to t_cpa on the straight lines gives the miss vector itself
-        r = (np.add(intr.position_ned_m, intr.velocity_ned_m_s() * t)
-             - np.add(host.position_ned_m, host.velocity_ned_m_s() * t))
+        r = np.add(intr.position_ned_m, intr.velocity_ned_m_s() * t) - np.add(
+            host.position_ned_m, host.velocity_ned_m_s() * t
+        )
         assert np.linalg.norm(r) == pytest.approx(math.hypot(g["miss_horizontal_m"], g["miss_vertical_m"]), abs=1e-6)
         # the intruder's climb is its sampled vertical rate
         assert -intr.velocity_ned_m_s()[2] == pytest.approx(g["intruder_vertical_rate_m_s"], abs=1e-9)
@@ -75,20 +80,23 @@ def test_approach_bearing_is_the_direction_the_intruder_closes_from():
         w = intr.velocity_ned_m_s() - host.velocity_ned_m_s()
         bearing = math.atan2(-w[1], -w[0]) - host.heading_rad
         assert math.remainder(bearing - rec["geometry"]["approach_bearing_rad"], 2 * math.pi) == pytest.approx(
-            0.0, abs=1e-9)
+            0.0, abs=1e-9
+        )
 
 
 def test_head_on_sign_convention():
     """Host north, intruder south, positive miss puts the intruder on the host's right (east) at CPA."""
     text = BASE.replace("DIRECTION", "relative_heading_rad = 3.141592653589793")
     text = text.replace('heading_rad = {dist = "uniform", low = -3.1, high = 3.1}', "heading_rad = 0.0")
-    text = text.replace('miss_horizontal_m = {dist = "uniform", low = -300.0, high = 300.0}',
-                        "miss_horizontal_m = 50.0")
+    text = text.replace(
+        'miss_horizontal_m = {dist = "uniform", low = -300.0, high = 300.0}', "miss_horizontal_m = 50.0"
+    )
     rec = sample_encounter(parse_study("t.toml", text), 0)
     host, intr = aircraft_init(rec["host"]), aircraft_init(rec["intruder"])
     t = rec["geometry"]["time_to_cpa_s"]
-    r = (np.add(intr.position_ned_m, intr.velocity_ned_m_s() * t) - np.add(host.position_ned_m,
-                                                                        host.velocity_ned_m_s() * t))
+    r = np.add(intr.position_ned_m, intr.velocity_ned_m_s() * t) - np.add(
+        host.position_ned_m, host.velocity_ned_m_s() * t
+    )
     assert r[1] == pytest.approx(50.0, abs=1e-6) and r[0] == pytest.approx(0.0, abs=1e-6)
 
 
@@ -122,7 +130,8 @@ def test_non_threatening_share_is_exact_and_misses_widely():
 
 def test_non_threatening_inside_well_clear_is_refused():
     text = BASE.replace("DIRECTION", "relative_heading_rad = 3.0").replace(
-        "low = 700.0, high = 2000.0", f"low = 100.0, high = {WELL_CLEAR_HORIZONTAL_M + 10}")
+        "low = 700.0, high = 2000.0", f"low = 100.0, high = {WELL_CLEAR_HORIZONTAL_M + 10}"
+    )
     with pytest.raises(StudyError, match=r"test.toml: \[non_threatening\]"):
         parse_study("test.toml", text)
 
@@ -134,14 +143,18 @@ def test_unknown_fields_and_bad_toml_name_the_file():
         parse_study("t.toml", BASE.replace("DIRECTION", "relative_heading_rad = 3.0\nmiss_vertical_m = 1.0"))
 
 
-@pytest.mark.parametrize("line, field", [
-    ('time_to_cpa_s = {dist = "uniform", low = 10.0, high = 6000.0}', "time_to_cpa_s"),
-    ('time_to_cpa_s = {dist = "gamma", k = 2.0}', "time_to_cpa_s"),
-    ('time_to_cpa_s = {dist = "uniform", low = 30.0, high = 10.0}', "time_to_cpa_s"),
-])
+@pytest.mark.parametrize(
+    "line, field",
+    [
+        ('time_to_cpa_s = {dist = "uniform", low = 10.0, high = 6000.0}', "time_to_cpa_s"),
+        ('time_to_cpa_s = {dist = "gamma", k = 2.0}', "time_to_cpa_s"),
+        ('time_to_cpa_s = {dist = "uniform", low = 30.0, high = 10.0}', "time_to_cpa_s"),
+    ],
+)
 def test_bad_distributions_name_the_file_and_field(line, field):
     text = BASE.replace("DIRECTION", "relative_heading_rad = 3.0").replace(
-        'time_to_cpa_s = {dist = "uniform", low = 10.0, high = 60.0}', line)
+        'time_to_cpa_s = {dist = "uniform", low = 10.0, high = 60.0}', line
+    )
     with pytest.raises(StudyError, match=rf"t.toml: \[encounter\] {field}"):
         parse_study("t.toml", text)
 

@@ -84,8 +84,12 @@ def test_constrained_mle_matches_a_numerical_maximisation():
 
     from study.mc.stats import _constrained_p21
 
-    for (n11, n12, n21, n22), theta in (((1, 1, 7, 12), 0.4), ((30, 5, 12, 953), 0.8), ((3, 9, 2, 86), 2.5),
-                                        ((0, 0, 6, 94), 0.2)):
+    for (n11, n12, n21, n22), theta in (
+        ((1, 1, 7, 12), 0.4),
+        ((30, 5, 12, 953), 0.8),
+        ((3, 9, 2, 86), 2.5),
+        ((0, 0, 6, 94), 0.2),
+    ):
         n = n11 + n12 + n21 + n22
 
         def nll(p21, n11=n11, n12=n12, n21=n21, n=n, theta=theta):
@@ -105,9 +109,14 @@ def test_constrained_mle_matches_a_numerical_maximisation():
         assert _constrained_p21(n11, n12, n21, n, theta) == pytest.approx(best.x, abs=1e-6)
 
 
-@pytest.mark.parametrize("cells, n, most", [((0.10, 0.05, 0.20, 0.65), 200, 0.97),
-                                            ((0.05, 0.002, 0.01, 0.938), 100, 1.0),
-                                            ((0.02, 0.01, 0.03, 0.94), 400, 0.97)])
+@pytest.mark.parametrize(
+    "cells, n, most",
+    [
+        ((0.10, 0.05, 0.20, 0.65), 200, 0.97),
+        ((0.05, 0.002, 0.01, 0.938), 100, 1.0),
+        ((0.02, 0.01, 0.03, 0.94), 400, 0.97),
+    ],
+)
 def test_paired_interval_coverage_by_simulation(cells, n, most):
     """Coverage of the 95 % interval over 2000 simulated studies, for ratios 0.5, 0.87 (rare discordant pairs:
     about half the samples have none, where the paired bootstrap said [1, 1] and missed; the score interval is
@@ -133,10 +142,21 @@ def test_summarize_counts_rates_per_arm():
         threatening = i < 8
         for arm in (0, 1):
             nmac = threatening and (i < 4 if arm == 0 else i < 1)
-            rows.append({"encounter_index": i, "arm_id": arm, "arm_name": ["unequipped", "x"][arm],
-                         "status": "ok", "threatening": threatening, "nmac": nmac, "lowc": nmac or i == 5,
-                         "maneuvered": arm == 1 and i in (3, 8), "min_separation_m": float(i),
-                         "max_path_deviation_m": 0.0, "time_to_rejoin_s": math.nan})
+            rows.append(
+                {
+                    "encounter_index": i,
+                    "arm_id": arm,
+                    "arm_name": ["unequipped", "x"][arm],
+                    "status": "ok",
+                    "threatening": threatening,
+                    "nmac": nmac,
+                    "lowc": nmac or i == 5,
+                    "maneuvered": arm == 1 and i in (3, 8),
+                    "min_separation_m": float(i),
+                    "max_path_deviation_m": 0.0,
+                    "time_to_rejoin_s": math.nan,
+                }
+            )
     s = summarize(pd.DataFrame(rows)).set_index("arm")
     assert (s.loc["unequipped", "nmac_k"], s.loc["unequipped", "nmac_n"]) == (4, 8)
     assert s.loc["x", "risk_ratio"] == 0.25
@@ -209,8 +229,14 @@ def test_weighted_masked_rate_and_ratio_coverage_by_simulation():
         u = rng.random(n)
         ref, arm = (u < p_ref).astype(float), (u < 0.5 * p_ref).astype(float)  # paired: the arm's events are nested
         mask = rng.random(n) < 0.4
-        s = weighted_paired_summary({"r": np.column_stack([arm, ref]), "m": np.column_stack([ref])}, w, seed=k,
-                                    replicates=400, reference={"r": 1}, masks={"m": mask})
+        s = weighted_paired_summary(
+            {"r": np.column_stack([arm, ref]), "m": np.column_stack([ref])},
+            w,
+            seed=k,
+            replicates=400,
+            reference={"r": 1},
+            masks={"m": mask},
+        )
         cover_rate += s["m"][0]["lo"] <= 0.14 <= s["m"][0]["hi"]
         cover_ratio += s["r"][0]["ratio_lo"] <= 0.5 <= s["r"][0]["ratio_hi"]
     assert 0.89 <= cover_rate / sims <= 0.99

@@ -28,8 +28,12 @@ overrides = {"saa.r0_rad" = 0.12}
 def client():
     from distributed import Client, LocalCluster
 
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=":0") as cluster, Client(cluster) as c:
+    with (
+        LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=":0"
+        ) as cluster,
+        Client(cluster) as c,
+    ):
         yield c
 
 
@@ -66,25 +70,36 @@ def test_round_trip_and_failed_runs_are_stored_with_their_reason(tmp_path, clien
     study_row = conn.execute("SELECT study_toml, study_seed FROM study").fetchone()
     assert study_row == (path.read_text(), 11)
     with pytest.raises(sqlite3.IntegrityError):
-        conn.execute("INSERT INTO runs (encounter_index, arm_id, seed, threatening, inputs_json, status, "
-                     "software_version, finished_utc) VALUES (0, 0, 1, 1, '{}', 'ok', 'x', 'now')")
+        conn.execute(
+            "INSERT INTO runs (encounter_index, arm_id, seed, threatening, inputs_json, status, "
+            "software_version, finished_utc) VALUES (0, 0, 1, 1, '{}', 'ok', 'x', 'now')"
+        )
     conn.close()
 
 
 def test_resume_skips_stored_runs_and_retry_failed_reflies(tmp_path, client):
     path = write_study(tmp_path)
     out = tmp_path / "r.sqlite"
-    first = run_study(path, out, client=client, progress=False, max_encounters=4,
-                      flight="tests.test_mc_flights:raising_fly")
+    first = run_study(
+        path, out, client=client, progress=False, max_encounters=4, flight="tests.test_mc_flights:raising_fly"
+    )
     assert (first.total, first.flown) == (12, 12)
     with pytest.raises(StoreError, match="--resume"):
         run_study(path, out, client=client, progress=False, flight="tests.test_mc_flights:raising_fly")
-    second = run_study(path, out, client=client, progress=False, resume=True,
-                       flight="tests.test_mc_flights:raising_fly")
+    second = run_study(
+        path, out, client=client, progress=False, resume=True, flight="tests.test_mc_flights:raising_fly"
+    )
     assert (second.skipped, second.flown, second.total) == (12, 18, 30)
     before = load_results(out).set_index(["encounter_index", "arm_id"])
-    third = run_study(path, out, client=client, progress=False, resume=True, retry_failed=True,
-                      flight="tests.test_mc_flights:fake_fly")
+    third = run_study(
+        path,
+        out,
+        client=client,
+        progress=False,
+        resume=True,
+        retry_failed=True,
+        flight="tests.test_mc_flights:fake_fly",
+    )
     assert (third.skipped, third.ok, third.failed) == (20, 10, 0)
     after = load_results(out).set_index(["encounter_index", "arm_id"])
     assert (after.status == "ok").all() and len(after) == 30
@@ -98,8 +113,18 @@ def test_a_changed_study_is_refused(tmp_path, client):
     run_study(path, out, client=client, progress=False, max_encounters=1, flight="tests.test_mc_flights:fake_fly")
     # a comment or a larger encounter count is the same study ...
     path.write_text("# a comment\n" + LEVEL_STUDY.replace("encounters = 10", "encounters = 12") + ARMS)
-    assert run_study(path, out, client=client, progress=False, resume=True, max_encounters=2,
-                     flight="tests.test_mc_flights:fake_fly").flown == 3
+    assert (
+        run_study(
+            path,
+            out,
+            client=client,
+            progress=False,
+            resume=True,
+            max_encounters=2,
+            flight="tests.test_mc_flights:fake_fly",
+        ).flown
+        == 3
+    )
     # ... another seed is not
     path.write_text(LEVEL_STUDY.replace("seed = 11", "seed = 12") + ARMS)
     with pytest.raises(StoreError, match=r"holds the results of another study.*s\.toml differs"):

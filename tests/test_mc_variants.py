@@ -12,11 +12,22 @@ def _runs():
     for arm_id, arm in enumerate(nmacs):
         for k in range(12):
             threatening = k < 10
-            rows.append(dict(status="ok", arm_id=arm_id, arm_name=arm, encounter_index=k, threatening=threatening,
-                             nmac=threatening and k in nmacs[arm], lowc=False,
-                             maneuvered=arm != "unequipped" and (threatening or (arm == "v" and k == 11)),
-                             min_separation_m=100.0, max_path_deviation_m=50.0 * arm_id, time_to_rejoin_s=5.0,
-                             n_switches=2 * arm_id))
+            rows.append(
+                dict(
+                    status="ok",
+                    arm_id=arm_id,
+                    arm_name=arm,
+                    encounter_index=k,
+                    threatening=threatening,
+                    nmac=threatening and k in nmacs[arm],
+                    lowc=False,
+                    maneuvered=arm != "unequipped" and (threatening or (arm == "v" and k == 11)),
+                    min_separation_m=100.0,
+                    max_path_deviation_m=50.0 * arm_id,
+                    time_to_rejoin_s=5.0,
+                    n_switches=2 * arm_id,
+                )
+            )
     df = pd.DataFrame(rows)
     for col in ("nmac", "lowc", "maneuvered", "threatening"):
         df[col] = df[col].astype("boolean")

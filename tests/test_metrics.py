@@ -66,20 +66,29 @@ def _violated_resampling_every_interval(rel, horizontal_m, vertical_m):
 
 @settings(max_examples=100, deadline=None)
 @given(
-    st.floats(100.0, 600.0), st.floats(-0.05, 0.05), st.floats(-40.0, 40.0), st.floats(0.0, 2 * np.pi),
-    st.floats(60.0, 120.0), st.floats(-3.0, 3.0), st.floats(0.0, 0.099),
+    st.floats(100.0, 600.0),
+    st.floats(-0.05, 0.05),
+    st.floats(-40.0, 40.0),
+    st.floats(0.0, 2 * np.pi),
+    st.floats(60.0, 120.0),
+    st.floats(-3.0, 3.0),
+    st.floats(0.0, 0.099),
 )
-def test_cylinder_check_skipping_far_intervals_equals_resampling_every_interval(miss_m, graze_m, dz_m, angle, speed,
-                                                                                 vz, t0):
+def test_cylinder_check_skipping_far_intervals_equals_resampling_every_interval(
+    miss_m, graze_m, dz_m, angle, speed, vz, t0
+):
     # straight passes sampled at 10 Hz from an offset start; one cylinder is grazed (radius = miss + graze_m): the
     # chord inside it is shorter than a sampling interval, so only the re-sampling between samples can find it
     t = t0 + np.arange(0.0, 30.0, 0.1)
     c, s = np.cos(angle), np.sin(angle)
     cpa = np.array([-s * miss_m, c * miss_m, dz_m])
     rel = cpa[None, :] + (t - 15.0)[:, None] * np.array([c * speed, s * speed, vz])[None, :]
-    for h_m, v_m in ((metrics.NMAC_HORIZONTAL_M, metrics.NMAC_VERTICAL_M),
-                     (metrics.WELL_CLEAR_HORIZONTAL_M, metrics.WELL_CLEAR_VERTICAL_M),
-                     (miss_m + graze_m, abs(dz_m) + 50.0), (miss_m + graze_m, abs(dz_m) + 1e-3)):
+    for h_m, v_m in (
+        (metrics.NMAC_HORIZONTAL_M, metrics.NMAC_VERTICAL_M),
+        (metrics.WELL_CLEAR_HORIZONTAL_M, metrics.WELL_CLEAR_VERTICAL_M),
+        (miss_m + graze_m, abs(dz_m) + 50.0),
+        (miss_m + graze_m, abs(dz_m) + 1e-3),
+    ):
         assert metrics.cylinder_violated(rel, h_m, v_m) == _violated_resampling_every_interval(rel, h_m, v_m)
 
 

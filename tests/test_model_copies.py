@@ -8,10 +8,10 @@ from pathlib import Path
 
 import numpy as np
 
-from study.world.aircraft import JSBSimAircraft
-from study.world.aircraft_registry import PROJECT_AIRCRAFT_DIR, model_xml
-from study.world.model_copies import bundled_xml, derived_xml, main
-from study.world.vehicle import AircraftInit
+from study.world.flight.aircraft import JSBSimAircraft
+from study.world.flight.aircraft_registry import PROJECT_AIRCRAFT_DIR, model_xml
+from study.world.flight.model_copies import bundled_xml, derived_xml, main
+from study.world.flight.vehicle import AircraftInit
 
 # one skid below the CG and one wingtip (metres, structural frame of host_uav.xml: CG at x = 0.60)
 _CONTACTS = """<ground_reactions>

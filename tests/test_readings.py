@@ -37,7 +37,11 @@ def test_path_reading_is_the_supervisor_frame_by_frame():
         t = k * DT
         ref = sup.step(t, Bearing(t, 0.01, 0.0) if k < N_TRACK else None, own(t), WAYPOINT)
         assert (cmd.mode, cmd.active, cmd.yaw_rate_rad_s, cmd.pitch_rate_rad_s) == (
-            ref.mode, ref.active, ref.yaw_rate_rad_s, ref.pitch_rate_rad_s)
+            ref.mode,
+            ref.active,
+            ref.yaw_rate_rad_s,
+            ref.pitch_rate_rad_s,
+        )
         assert not cmd.returning_after_loss
 
 
@@ -61,10 +65,10 @@ def test_hold_flies_zero_rates_for_hold_s_then_hands_over():
     p = SAAParams(after_end="hold", hold_s=3.0)
     cmds = fly(p)
     k_done = N_TRACK + p.max_missed_frames  # the loss
-    holding = cmds[k_done:k_done + 30]  # frames 0 .. 2.9 s after the end
+    holding = cmds[k_done : k_done + 30]  # frames 0 .. 2.9 s after the end
     assert all(c.active and c.mode is Mode.RETURN and c.returning_after_loss for c in holding)
     assert all(c.yaw_rate_rad_s == 0.0 and c.pitch_rate_rad_s == 0.0 for c in holding)
-    after = cmds[k_done + 30:]  # from 3.0 s on: the path follower
+    after = cmds[k_done + 30 :]  # from 3.0 s on: the path follower
     assert all(not c.active and c.mode is Mode.IDLE for c in after)
 
 
@@ -80,7 +84,7 @@ def test_eq17_continues_the_returning_law_after_the_end():
         assert cmds[k].active and cmds[k].returning_after_loss
         assert cmds[k].yaw_rate_rad_s == pytest.approx(want.yaw_rate_rad_s, abs=1e-12)
         assert cmds[k].pitch_rate_rad_s == pytest.approx(want.pitch_rate_rad_s, abs=1e-12)
-    assert any(abs(c.yaw_rate_rad_s) > 1e-3 for c in cmds[k_done + 1:])  # it really steers
+    assert any(abs(c.yaw_rate_rad_s) > 1e-3 for c in cmds[k_done + 1 :])  # it really steers
 
 
 def test_latched_off_never_acts_after_its_first_end():
@@ -94,7 +98,7 @@ def test_latched_off_never_acts_after_its_first_end():
         assert_meets_template(cmd, t)
         active.append(cmd.active)
     first = np.asarray(active[: N_TRACK + 10])
-    later = np.asarray(active[N_TRACK + 10:])
+    later = np.asarray(active[N_TRACK + 10 :])
     assert first.any() and not later.any()
 
 

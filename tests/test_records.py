@@ -13,7 +13,7 @@ from saa_core.estimator import BearingEstimate
 from saa_core.params import SAAParams
 from saa_core.supervisor import Command, IntruderTrack, Mode
 from saa_core.types import Bearing, OwnState, floats, frozen_record, replaced
-from study.world.state import AircraftState
+from study.world.flight.state import AircraftState
 
 
 def _values(cls):
@@ -54,9 +54,26 @@ def test_an_inactive_command_has_every_field_and_an_unknown_one_is_refused():
     track = IntruderTrack(SAAParams(), PinholeCamera())
     nan2 = np.full(2, np.nan)
     expected = Command(
-        t_s=1.0, mode=Mode.IDLE, active=False, pitch_rate_rad_s=0.0, yaw_rate_rad_s=0.0, saturated=False,
-        radius_rad=np.nan, a_rad=np.nan, b_rad=np.nan, ellipse_active=False, q=nan2, q_dot=nan2, q_n=nan2, e=nan2,
-        de_dt_hat=nan2, q_d=nan2, forward_in_envelope=False, consecutive_misses=0, n_dropped=0, n_gated=0,
+        t_s=1.0,
+        mode=Mode.IDLE,
+        active=False,
+        pitch_rate_rad_s=0.0,
+        yaw_rate_rad_s=0.0,
+        saturated=False,
+        radius_rad=np.nan,
+        a_rad=np.nan,
+        b_rad=np.nan,
+        ellipse_active=False,
+        q=nan2,
+        q_dot=nan2,
+        q_n=nan2,
+        e=nan2,
+        de_dt_hat=nan2,
+        q_d=nan2,
+        forward_in_envelope=False,
+        consecutive_misses=0,
+        n_dropped=0,
+        n_gated=0,
     )
     assert repr(track.command(1.0, Mode.IDLE)) == repr(expected)
     with pytest.raises(TypeError, match="no field"):
@@ -75,14 +92,17 @@ def test_replaced_equals_dataclasses_replace_and_leaves_the_record_alone():
         fast.active = False
 
 
-@pytest.mark.parametrize("value", [
-    np.array([0.1, -2.5e-300, 7.0]),  # the per-frame case: a float64 vector, read as a list
-    np.array([1, 2, 3]),  # integers become floats
-    np.array([0.1, 0.2, 0.3], dtype=np.float32),
-    np.arange(6.0)[::2],  # a strided view
-    (0.1, np.float64(0.2), 3),
-    [np.nan, np.inf, -0.0],
-])
+@pytest.mark.parametrize(
+    "value",
+    [
+        np.array([0.1, -2.5e-300, 7.0]),  # the per-frame case: a float64 vector, read as a list
+        np.array([1, 2, 3]),  # integers become floats
+        np.array([0.1, 0.2, 0.3], dtype=np.float32),
+        np.arange(6.0)[::2],  # a strided view
+        (0.1, np.float64(0.2), 3),
+        [np.nan, np.inf, -0.0],
+    ],
+)
 def test_floats_gives_the_python_floats_of_each_entry_bit_for_bit(value):
     out = floats(value)
     expected = [float(x) for x in value]

@@ -25,7 +25,7 @@ from saa_core.conventions import bearing_from_body, rotation_body_from_ned
 from saa_core.params import SAAParams
 from study.encounter.engine import EncounterLog, EncounterResult, Outcome, compute_metrics, run_encounter
 from study.encounter.scenario import scenario_from_mapping
-from study.world.vehicle import AircraftInit
+from study.world.flight.vehicle import AircraftInit
 
 DT_S = 0.1
 DURATION_S = 55.0
@@ -41,12 +41,22 @@ def _smoothstep(x):
 def _scenario(saa_on: bool):
     host = AircraftInit("host_uav", (0.0, 0.0, -120.0), 0.0, 0.0, SPEED_M_S)
     intruder = AircraftInit("intruder_uav", (1400.0, 0.0, -120.0), math.pi, 0.0, SPEED_M_S)
-    sensor = SimpleNamespace(width_px=1920, height_px=1080, hfov_rad=math.radians(110), vfov_rad=math.radians(70),
-                             frame_rate_hz=10.0)
+    sensor = SimpleNamespace(
+        width_px=1920, height_px=1080, hfov_rad=math.radians(110), vfov_rad=math.radians(70), frame_rate_hz=10.0
+    )
     return SimpleNamespace(
-        name="fixture_head_on", notes={"description": "hand-made straight-line head-on"}, dynamics="fixture",
-        turn_mode="skid", duration_s=DURATION_S, seed=7, host=host, intruder=intruder, intruder_span_m=2.0,
-        sensor=sensor, saa=SAAParams(), saa_enabled=saa_on,
+        name="fixture_head_on",
+        notes={"description": "hand-made straight-line head-on"},
+        dynamics="fixture",
+        turn_mode="skid",
+        duration_s=DURATION_S,
+        seed=7,
+        host=host,
+        intruder=intruder,
+        intruder_span_m=2.0,
+        sensor=sensor,
+        saa=SAAParams(),
+        saa_enabled=saa_on,
     )
 
 
@@ -59,9 +69,9 @@ def _head_on_result(saa_on: bool = True) -> EncounterResult:
     yaw = np.arctan2(np.gradient(lateral, t), SPEED_M_S)
     yaw_rate = np.gradient(yaw, t)
     euler = np.stack([np.zeros(n), np.zeros(n), yaw], axis=1)
-    bearing = np.array([
-        bearing_from_body(rotation_body_from_ned(0.0, 0.0, yaw[k]) @ (intruder[k] - host[k])) for k in range(n)
-    ])
+    bearing = np.array(
+        [bearing_from_body(rotation_body_from_ned(0.0, 0.0, yaw[k]) @ (intruder[k] - host[k])) for k in range(n)]
+    )
     detected = (t >= 2.0) & (np.abs(bearing[:, 0]) < math.radians(55.0)) & (intruder[:, 0] > host[:, 0])
     modes = np.where(detected, "MONITOR", "IDLE").astype(object)
     active = saa_on & (t >= 8.0) & (t < 48.0)
@@ -80,8 +90,13 @@ def _head_on_result(saa_on: bool = True) -> EncounterResult:
             ellipse[k] = bool(np.hypot(*rate[k]) > params.eps1_rad_s)
             speed = float(np.hypot(*rate[k]))
             a_rad[k] = radius[k] * (1.0 + params.alpha_s * speed) if ellipse[k] else radius[k]
-            log_k = SimpleNamespace(envelope_centre_rad=centre, envelope_radius_rad=radius,
-                                    envelope_q_dot_rad_s=q_dot, envelope_a_rad=a_rad, envelope_ellipse=ellipse)
+            log_k = SimpleNamespace(
+                envelope_centre_rad=centre,
+                envelope_radius_rad=radius,
+                envelope_q_dot_rad_s=q_dot,
+                envelope_a_rad=a_rad,
+                envelope_ellipse=ellipse,
+            )
             qn[k] = envelope_shape_at(log_k, k).nearest_boundary_point()
     else:
         modes[:] = "OFF"
@@ -89,16 +104,34 @@ def _head_on_result(saa_on: bool = True) -> EncounterResult:
     achieved = np.concatenate([[0.0], yaw_rate[:-1]])  # one frame of lag
     rates = np.stack([np.zeros(n), np.zeros(n), achieved], axis=1)
     log = EncounterLog(
-        t_s=t, host_position_ned_m=host, intruder_position_ned_m=intruder, host_euler_rad=euler,
-        host_rates_rad_s=rates, host_airspeed_m_s=np.full(n, SPEED_M_S), host_alpha_rad=np.zeros(n),
-        host_beta_rad=np.zeros(n), intruder_euler_rad=np.tile([0.0, 0.0, math.pi], (n, 1)),
-        true_bearing_rad=bearing, detection_px=nan2.copy(), detection_false=np.zeros(n, bool),
-        mode=[str(m_) for m_ in modes], saa_active=active, command_rad_s=command,
-        saa_command_rad_s=np.where(active[:, None], command, 0.0), envelope_centre_rad=centre,
-        envelope_q_dot_rad_s=q_dot, envelope_radius_rad=radius, envelope_a_rad=a_rad,
-        envelope_b_rad=radius.copy(), envelope_ellipse=ellipse, forward_in_envelope=active.copy(),
-        nearest_point_rad=qn, de_dt_hat_rad_s=nan2.copy(),
-        surfaces={}, path_origin_ned_m=np.array([0.0, 0.0, -120.0]), path_direction_ned=np.array([1.0, 0.0, 0.0]),
+        t_s=t,
+        host_position_ned_m=host,
+        intruder_position_ned_m=intruder,
+        host_euler_rad=euler,
+        host_rates_rad_s=rates,
+        host_airspeed_m_s=np.full(n, SPEED_M_S),
+        host_alpha_rad=np.zeros(n),
+        host_beta_rad=np.zeros(n),
+        intruder_euler_rad=np.tile([0.0, 0.0, math.pi], (n, 1)),
+        true_bearing_rad=bearing,
+        detection_px=nan2.copy(),
+        detection_false=np.zeros(n, bool),
+        mode=[str(m_) for m_ in modes],
+        saa_active=active,
+        command_rad_s=command,
+        saa_command_rad_s=np.where(active[:, None], command, 0.0),
+        envelope_centre_rad=centre,
+        envelope_q_dot_rad_s=q_dot,
+        envelope_radius_rad=radius,
+        envelope_a_rad=a_rad,
+        envelope_b_rad=radius.copy(),
+        envelope_ellipse=ellipse,
+        forward_in_envelope=active.copy(),
+        nearest_point_rad=qn,
+        de_dt_hat_rad_s=nan2.copy(),
+        surfaces={},
+        path_origin_ned_m=np.array([0.0, 0.0, -120.0]),
+        path_direction_ned=np.array([1.0, 0.0, 0.0]),
     )
     m = compute_metrics(log)
     outcome = Outcome.NMAC if m["nmac"] else Outcome.COMPLETED
@@ -190,10 +223,25 @@ def test_figure_names_match_pages(head_on):
 
 KINEMATIC_HEAD_ON = {
     "scenario": {"name": "report_kinematic_head_on", "dynamics": "kinematic", "duration_s": 50.0, "seed": 3},
-    "host": {"aircraft": "host_uav", "north_m": 0.0, "east_m": 0.0, "altitude_m": 150.0, "heading_deg": 0.0,
-             "flight_path_deg": 0.0, "airspeed_m_s": 20.0},
-    "intruder": {"aircraft": "host_uav", "north_m": 1400.0, "east_m": 0.0, "altitude_m": 150.0,
-                 "heading_deg": 180.0, "flight_path_deg": 0.0, "airspeed_m_s": 20.0, "span_m": 2.0},
+    "host": {
+        "aircraft": "host_uav",
+        "north_m": 0.0,
+        "east_m": 0.0,
+        "altitude_m": 150.0,
+        "heading_deg": 0.0,
+        "flight_path_deg": 0.0,
+        "airspeed_m_s": 20.0,
+    },
+    "intruder": {
+        "aircraft": "host_uav",
+        "north_m": 1400.0,
+        "east_m": 0.0,
+        "altitude_m": 150.0,
+        "heading_deg": 180.0,
+        "flight_path_deg": 0.0,
+        "airspeed_m_s": 20.0,
+        "span_m": 2.0,
+    },
 }
 
 

@@ -40,8 +40,13 @@ def test_crossing_geometry_puts_the_detection_range_at_the_planned_time(crossing
 
 
 def _row(scenario, sep, start, stop, n=1):
-    return {"scenario": scenario, "min_separation_m": sep, "avoid_start_s": start, "avoid_stop_s": stop,
-            "n_avoid_intervals": n}
+    return {
+        "scenario": scenario,
+        "min_separation_m": sep,
+        "avoid_start_s": start,
+        "avoid_stop_s": stop,
+        "n_avoid_intervals": n,
+    }
 
 
 def test_the_reproduction_criterion_has_the_stated_bounds():
@@ -63,15 +68,26 @@ def test_reference_reading_head_on_first_detection_and_trigger_at_the_paper_time
     after = log.saa_after_loss
     assert after.any() and not (after & ~log.saa_active).any()
     k = np.nonzero(after)[0]
-    assert np.ptp(log.host_euler_rad[k[0]:k[-1] + 1, 2]) < 1e-9  # heading held exactly (kinematic)
+    assert np.ptp(log.host_euler_rad[k[0] : k[-1] + 1, 2]) < 1e-9  # heading held exactly (kinematic)
 
 
 def test_table_marks_only_readings_that_pass_both():
     rows = [
-        {**REFERENCE.__dict__, "scenario": "head-on", "dynamics": "kinematic", **_row("head-on", 268.0, 4.1, 9.7),
-         "nmac": False, "crossing": "150deg+40m"},
-        {**REFERENCE.__dict__, "scenario": "crossing", "dynamics": "kinematic", **_row("crossing", 100.0, 7.9, 13.7),
-         "nmac": True},
+        {
+            **REFERENCE.__dict__,
+            "scenario": "head-on",
+            "dynamics": "kinematic",
+            **_row("head-on", 268.0, 4.1, 9.7),
+            "nmac": False,
+            "crossing": "150deg+40m",
+        },
+        {
+            **REFERENCE.__dict__,
+            "scenario": "crossing",
+            "dynamics": "kinematic",
+            **_row("crossing", 100.0, 7.9, 13.7),
+            "nmac": True,
+        },
     ]
     text = table(rows)
     assert "| no |" in text and "**yes**" not in text and "NMAC" in text
@@ -85,8 +101,11 @@ def test_range_figure_draws_each_reading_from_the_stored_file(tmp_path):
     head += "initial_range_m,min_separation_m,nmac,avoid_start_s,avoid_stop_s,n_avoid_intervals,n_switches\n"
     body = "".join(
         f"{a},{h},300.0,per_second,0.0,{d},165deg+40m,1.0,0.35,head-on,kinematic,{x},{s},False,4.1,10.1,1,3\n"
-        for a, h, d, x, s in [("hold", 20.0, "900.0", 1000.0, 290.0), ("hold", 20.0, "900.0", 800.0, 245.0),
-                              ("path", 0.0, "inf", 800.0, 95.0)]
+        for a, h, d, x, s in [
+            ("hold", 20.0, "900.0", 1000.0, 290.0),
+            ("hold", 20.0, "900.0", 800.0, 245.0),
+            ("path", 0.0, "inf", 800.0, 95.0),
+        ]
     )
     path.write_text(head + body)
     series = load(path)

@@ -38,8 +38,16 @@ def _same(a: Command, b: Command) -> bool:
 
 def test_saturated_equals_saturate_bit_for_bit():
     rng = np.random.default_rng(3)
-    values = [*rng.normal(0.0, 0.6, 3000).tolist(), 0.0, -0.0, math.nan, math.inf, -math.inf,
-              P.pitch_rate_limit_rad_s, -P.yaw_rate_limit_rad_s]
+    values = [
+        *rng.normal(0.0, 0.6, 3000).tolist(),
+        0.0,
+        -0.0,
+        math.nan,
+        math.inf,
+        -math.inf,
+        P.pitch_rate_limit_rad_s,
+        -P.yaw_rate_limit_rad_s,
+    ]
     for q, r in zip(values, rng.permutation(values).tolist(), strict=True):
         ref = saturate(q, r, P)
         got = saturated(q, r, P.pitch_rate_limit_rad_s, P.yaw_rate_limit_rad_s)
@@ -85,9 +93,15 @@ def test_lazy_arrays_of_a_checked_shape_equal_the_constructors():
 
 
 def _own(t, rng, yaw_rate=0.0):
-    return OwnState(t, np.array([20.0 * t, rng.normal(0.0, 5.0), -100.0]), np.array([20.0, *rng.normal(0.0, 0.5, 2)]),
-                    float(rng.normal(0.0, 0.05)), float(rng.normal(0.0, 0.05)), float(rng.normal(0.0, 0.3)),
-                    np.array([0.0, float(rng.normal(0.0, 0.02)), yaw_rate]))
+    return OwnState(
+        t,
+        np.array([20.0 * t, rng.normal(0.0, 5.0), -100.0]),
+        np.array([20.0, *rng.normal(0.0, 0.5, 2)]),
+        float(rng.normal(0.0, 0.05)),
+        float(rng.normal(0.0, 0.05)),
+        float(rng.normal(0.0, 0.3)),
+        np.array([0.0, float(rng.normal(0.0, 0.02)), yaw_rate]),
+    )
 
 
 def _bearings(rng, n):
@@ -126,13 +140,15 @@ def test_estimator_floats_mirror_its_filter_state():
             if out is None:
                 continue
             assert lean._xs == lean._x.tolist() and lean._x.tobytes() == ref._x.tobytes()
-            assert [_key(v) for v in out[:6]] == [_key(v) for v in (*est.q.tolist(), *est.q_dot.tolist(),
-                                                                  *est.de_dt.tolist())]
+            assert [_key(v) for v in out[:6]] == [
+                _key(v) for v in (*est.q.tolist(), *est.q_dot.tolist(), *est.de_dt.tolist())
+            ]
             assert out[6] == est.updated
 
 
-def _reference_step(sup: Supervisor, track: IntruderTrack, env: DynamicEnvelope, state: dict, t, bearing, own,
-                    waypoint, range_m):
+def _reference_step(
+    sup: Supervisor, track: IntruderTrack, env: DynamicEnvelope, state: dict, t, bearing, own, waypoint, range_m
+):
     """The supervisor's frame from the checked array functions (the form before the float path)."""
     est, lost = track.update(t, bearing, own, range_m)
     if est is None:
@@ -160,9 +176,18 @@ def _reference_step(sup: Supervisor, track: IntruderTrack, env: DynamicEnvelope,
     if P.compensate_envelope_growth:
         h0 += (n0 - q0) * P.eps0_rad * P.saa_rate_hz / shape.radius_rad
         h1 += (n1 - q1) * P.eps0_rad * P.saa_rate_hz / shape.radius_rad
-    telemetry = dict(radius_rad=shape.radius_rad, a_rad=shape.semi_major_rad, b_rad=shape.semi_minor_rad,
-                     ellipse_active=shape.ellipse_active, q=est.q, q_dot=est.q_dot, q_n=q_n, e=q_n,
-                     de_dt_hat=np.array((h0, h1)), forward_in_envelope=inside)
+    telemetry = dict(
+        radius_rad=shape.radius_rad,
+        a_rad=shape.semi_major_rad,
+        b_rad=shape.semi_minor_rad,
+        ellipse_active=shape.ellipse_active,
+        q=est.q,
+        q_dot=est.q_dot,
+        q_n=q_n,
+        e=q_n,
+        de_dt_hat=np.array((h0, h1)),
+        forward_in_envelope=inside,
+    )
     if mode is Mode.MONITOR:
         return track.command(t, mode, **telemetry)
     if mode is Mode.AVOID:

@@ -86,9 +86,10 @@ def test_stress_options_default_to_the_papers_assumptions(tmp_path):
 
 
 def test_stress_options_load_in_si(tmp_path):
-    text = GOOD.replace('span_m = 2.9', 'span_m = 2.9\nbehaviour = "turning"\nturn_rate_deg_s = -6.0\n'
-                        'maneuver_start_s = 4.0')
-    text += '\n[atmosphere]\nwind_north_m_s = 3.0\nwind_east_m_s = -2.0\n'
+    text = GOOD.replace(
+        "span_m = 2.9", 'span_m = 2.9\nbehaviour = "turning"\nturn_rate_deg_s = -6.0\nmaneuver_start_s = 4.0'
+    )
+    text += "\n[atmosphere]\nwind_north_m_s = 3.0\nwind_east_m_s = -2.0\n"
     text += '\n[saa]\nlogic = "fixed_turn"\nroll_compensation = true\nrange_oracle = true\nd_min_m = 120.0\n'
     sc = load_scenario(_write(tmp_path, text))
     assert sc.intruder_behaviour == "turning"
@@ -132,11 +133,16 @@ def test_bad_stress_option_names_file_field_and_allowed(tmp_path, extra, words):
 
 @pytest.mark.parametrize("extra", ['behaviour = "pursuit"', None])
 def test_c172p_intruder_flies_only_straight_in_steady_air(tmp_path, extra):
-    text = GOOD.replace('dynamics = "kinematic"', 'dynamics = "jsbsim"').replace(
-        'north_m = 1000.0\neast_m = 0.0\naltitude_m = 300.0\nheading_deg = 180.0\nflight_path_deg = 0.0\n'
-        'airspeed_m_s = 20.0', 'north_m = 1000.0\neast_m = 0.0\naltitude_m = 300.0\nheading_deg = 180.0\n'
-        'flight_path_deg = 0.0\nairspeed_m_s = 50.0').replace('aircraft = "host_uav"\nnorth_m = 1000.0',
-                                                                'aircraft = "c172p"\nnorth_m = 1000.0')
+    text = (
+        GOOD.replace('dynamics = "kinematic"', 'dynamics = "jsbsim"')
+        .replace(
+            "north_m = 1000.0\neast_m = 0.0\naltitude_m = 300.0\nheading_deg = 180.0\nflight_path_deg = 0.0\n"
+            "airspeed_m_s = 20.0",
+            "north_m = 1000.0\neast_m = 0.0\naltitude_m = 300.0\nheading_deg = 180.0\n"
+            "flight_path_deg = 0.0\nairspeed_m_s = 50.0",
+        )
+        .replace('aircraft = "host_uav"\nnorth_m = 1000.0', 'aircraft = "c172p"\nnorth_m = 1000.0')
+    )
     if extra:
         text = text.replace("span_m = 2.9", "span_m = 2.9\n" + extra)
         field = "behaviour"

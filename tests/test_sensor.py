@@ -13,9 +13,9 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from saa_core.conventions import bearing_from_body, line_of_sight_body, rotation_body_from_ned
-from study.world.lens import UNDISTORT_CRITERIA, Lens, fold_radius
-from study.world.sensor import CameraSensor, PixelDetection, SensorParams, undistort_to_bearing
-from study.world.state import AircraftState
+from study.world.flight.state import AircraftState
+from study.world.sensing.lens import UNDISTORT_CRITERIA, Lens, fold_radius
+from study.world.sensing.sensor import CameraSensor, PixelDetection, SensorParams, undistort_to_bearing
 
 W, H = 1920, 1080
 FX = (W / 2) / math.tan(math.radians(55.0))  # independent of saa_core.camera
@@ -443,12 +443,20 @@ def test_pixel_detection_is_frozen():
 
 @pytest.mark.parametrize("distorted", [False, True])
 def test_the_sensors_own_bearing_equals_undistort_to_bearing(distorted):
-    params = replace(EXACT, distortion_enabled=True, k1=-0.1, k2=0.01, p1=0.002, p2=-0.003, k3=0.0005) if distorted \
+    params = (
+        replace(EXACT, distortion_enabled=True, k1=-0.1, k2=0.01, p1=0.002, p2=-0.003, k3=0.0005)
+        if distorted
         else EXACT
+    )
     sensor = CameraSensor(params, np.random.default_rng(3))
     rng = np.random.default_rng(4)
     for _ in range(50):
-        det = PixelDetection(1.5, float(rng.uniform(0, params.width_px)), float(rng.uniform(0, params.height_px)),
-                             False, float(rng.uniform(1.0, 9.0)))
+        det = PixelDetection(
+            1.5,
+            float(rng.uniform(0, params.width_px)),
+            float(rng.uniform(0, params.height_px)),
+            False,
+            float(rng.uniform(1.0, 9.0)),
+        )
         assert sensor.to_bearing(det) == undistort_to_bearing(det, params)  # every field, bit for bit
     assert sensor.to_bearing(det).size_rad == pytest.approx(det.size_px / params.angular_fx_px, rel=1e-15)

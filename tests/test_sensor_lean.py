@@ -8,18 +8,25 @@ import numpy as np
 
 from saa_core.conventions import body_from_ned_rows, rotate
 from saa_core.types import Bearing
-from study.world.detector_model import ProfileDetector
-from study.world.sensor import CameraSensor, PixelDetection, SensorParams, _detection, undistort_to_bearing
-from study.world.sensor_profile import load_profile
-from study.world.state import AircraftState
+from study.world.flight.state import AircraftState
+from study.world.sensing.detector_model import ProfileDetector
+from study.world.sensing.sensor import CameraSensor, PixelDetection, SensorParams, _detection, undistort_to_bearing
+from study.world.sensing.sensor_profile import load_profile
 
 
 def _state(rng: np.random.Generator) -> AircraftState:
     zero = np.zeros(3)
     return AircraftState(
-        t_s=0.0, position_ned_m=rng.normal(0.0, 300.0, 3), velocity_ned_m_s=zero, velocity_body_m_s=zero,
-        roll_rad=float(rng.uniform(-1.0, 1.0)), pitch_rad=float(rng.uniform(-0.5, 0.5)),
-        yaw_rad=float(rng.uniform(-math.pi, math.pi)), body_rates_rad_s=zero, airspeed_m_s=20.0, alpha_rad=0.0,
+        t_s=0.0,
+        position_ned_m=rng.normal(0.0, 300.0, 3),
+        velocity_ned_m_s=zero,
+        velocity_body_m_s=zero,
+        roll_rad=float(rng.uniform(-1.0, 1.0)),
+        pitch_rad=float(rng.uniform(-0.5, 0.5)),
+        yaw_rad=float(rng.uniform(-math.pi, math.pi)),
+        body_rates_rad_s=zero,
+        airspeed_m_s=20.0,
+        alpha_rad=0.0,
         beta_rad=0.0,
     )
 

@@ -8,25 +8,33 @@ import math
 import numpy as np
 import pytest
 
-from study.world.detector_model import ProfileDetector
-from study.world.sensor_fit import false_tracks, fit_detection
-from study.world.sensor_profile import parse_profile
+from study.world.sensing.calibration.sensor_fit import false_tracks, fit_detection
+from study.world.sensing.detector_model import ProfileDetector
+from study.world.sensing.sensor_profile import parse_profile
 
 FX = 960.0 / math.tan(math.radians(55.0))
 
 
-def make_profile(rho=0.8, acquisition=0, per_hour=0.0, duration_s=1.0, speed=5.0, p50=0.3, scale=0.3,
-                 burst_hz=0.0, burst_s=0.5):
+def make_profile(
+    rho=0.8, acquisition=0, per_hour=0.0, duration_s=1.0, speed=5.0, p50=0.3, scale=0.3, burst_hz=0.0, burst_s=0.5
+):
     table = {"p50": p50, "scale": scale}
     data = {
         "profile": {
-            "name": "test", "fx_px": FX, "visibility_m": 20000.0, "markov_persistence": rho,
-            "acquisition_frames": acquisition, "false_track_mean_duration_s": duration_s,
-            "false_track_speed_px_s": speed, "dropout_burst_rate_hz": burst_hz, "dropout_burst_mean_s": burst_s,
+            "name": "test",
+            "fx_px": FX,
+            "visibility_m": 20000.0,
+            "markov_persistence": rho,
+            "acquisition_frames": acquisition,
+            "false_track_mean_duration_s": duration_s,
+            "false_track_speed_px_s": speed,
+            "dropout_burst_rate_hz": burst_hz,
+            "dropout_burst_mean_s": burst_s,
         },
         "false_tracks_per_hour": {"blue_sky": per_hour, "clutter": per_hour},
-        "class": {"small_uav": {"span_m": 2.9, "height_m": 0.35, "contrast": -0.35, "blue_sky": table,
-                                "clutter": table}},
+        "class": {
+            "small_uav": {"span_m": 2.9, "height_m": 0.35, "contrast": -0.35, "blue_sky": table, "clutter": table}
+        },
     }
     return parse_profile(data, "test.toml")
 
@@ -58,8 +66,15 @@ def test_markov_stationary_rate_and_persistence():
     assert lag1 == pytest.approx(rho, abs=0.02)
     # An independent-draw detector (rho = 0) would fail the persistence check: its lag-1 correlation is ~0.
     prof0 = make_profile(rho=0.0)
-    d0 = np.array([o[0] for o in run_model(ProfileDetector(prof0, "blue_sky", 0.1, 1920.0, 1080.0, FX), 50_000,
-                                           np.random.default_rng(2), r)], float)
+    d0 = np.array(
+        [
+            o[0]
+            for o in run_model(
+                ProfileDetector(prof0, "blue_sky", 0.1, 1920.0, 1080.0, FX), 50_000, np.random.default_rng(2), r
+            )
+        ],
+        float,
+    )
     assert abs(np.corrcoef(d0[:-1], d0[1:])[0, 1]) < 0.03
 
 
@@ -127,17 +142,27 @@ def test_calibration_fit_recovers_known_parameters():
 
 from dataclasses import replace  # noqa: E402
 
-from study.world.camera_choice import make_sensor  # noqa: E402
-from study.world.sensor import CameraSensor, SensorParams  # noqa: E402
-from study.world.sensor_profile import load_profile  # noqa: E402
-from study.world.state import AircraftState  # noqa: E402
+from study.world.flight.state import AircraftState  # noqa: E402
+from study.world.sensing.camera_choice import make_sensor  # noqa: E402
+from study.world.sensing.sensor import CameraSensor, SensorParams  # noqa: E402
+from study.world.sensing.sensor_profile import load_profile  # noqa: E402
 
 
 def _host() -> AircraftState:
     zero = np.zeros(3)
-    return AircraftState(t_s=0.0, position_ned_m=np.array([0.0, 0.0, -300.0]), velocity_ned_m_s=zero,
-                         velocity_body_m_s=zero, roll_rad=0.0, pitch_rad=0.0, yaw_rad=0.0, body_rates_rad_s=zero,
-                         airspeed_m_s=20.0, alpha_rad=0.0, beta_rad=0.0)
+    return AircraftState(
+        t_s=0.0,
+        position_ned_m=np.array([0.0, 0.0, -300.0]),
+        velocity_ned_m_s=zero,
+        velocity_body_m_s=zero,
+        roll_rad=0.0,
+        pitch_rad=0.0,
+        yaw_rad=0.0,
+        body_rates_rad_s=zero,
+        airspeed_m_s=20.0,
+        alpha_rad=0.0,
+        beta_rad=0.0,
+    )
 
 
 def test_wide_angle_preset_detects_by_angular_size():
@@ -151,8 +176,10 @@ def test_wide_angle_preset_detects_by_angular_size():
     # The logistic detector then gives the same probability at the same range with either lens.
     host, target = _host(), np.array([1000.0, 0.0, -300.0])
     rates = []
-    for params in (replace(pin, detection_p50_px=2.0, detection_scale_px=0.3),
-                   replace(wide, detection_p50_px=2.0, detection_scale_px=0.3)):
+    for params in (
+        replace(pin, detection_p50_px=2.0, detection_scale_px=0.3),
+        replace(wide, detection_p50_px=2.0, detection_scale_px=0.3),
+    ):
         sensor = CameraSensor(replace(params, pixel_noise_px=0.0), np.random.default_rng(9))
         rates.append(np.mean([sensor.capture(0.1 * k, host, target, 2.9) is not None for k in range(4000)]))
     assert rates[0] == rates[1]  # same draws (common random numbers), same probabilities
@@ -168,15 +195,28 @@ def test_sensor_params_profile_errors_name_the_field():
     with pytest.raises(ValueError, match="false_alarm_rate_per_frame must be 0 with a profile"):
         SensorParams(profile="realistic", false_alarm_rate_per_frame=0.01)
     with pytest.raises(ValueError, match="p50 must be a number"):
-        bad = {"span_m": 2.0, "height_m": 0.3, "contrast": -0.3, "blue_sky": {"p50": -1.0, "scale": 0.1},
-               "clutter": {"p50": 1.0, "scale": 0.1}}
+        bad = {
+            "span_m": 2.0,
+            "height_m": 0.3,
+            "contrast": -0.3,
+            "blue_sky": {"p50": -1.0, "scale": 0.1},
+            "clutter": {"p50": 1.0, "scale": 0.1},
+        }
         parse_profile({**_table(), "class": {"x": bad}}, "bad.toml")
 
 
 def _table():
-    return {"profile": {"fx_px": FX, "visibility_m": 2e4, "markov_persistence": 0.5, "acquisition_frames": 0,
-                        "false_track_mean_duration_s": 1.0, "false_track_speed_px_s": 1.0},
-            "false_tracks_per_hour": {"blue_sky": 0.0, "clutter": 0.0}}
+    return {
+        "profile": {
+            "fx_px": FX,
+            "visibility_m": 2e4,
+            "markov_persistence": 0.5,
+            "acquisition_frames": 0,
+            "false_track_mean_duration_s": 1.0,
+            "false_track_speed_px_s": 1.0,
+        },
+        "false_tracks_per_hour": {"blue_sky": 0.0, "clutter": 0.0},
+    }
 
 
 def test_camera_sensor_with_profile_detects_at_the_profile_probability():

@@ -9,9 +9,9 @@ import math
 import numpy as np
 import pytest
 
-from study.world.calibration import range_for_signal
-from study.world.imaging import scene, silhouette
-from study.world.imaging.silhouette import Primitive
+from study.world.sensing.calibration.calibrate import range_for_signal
+from study.world.sensing.imaging import scene, silhouette
+from study.world.sensing.imaging.silhouette import Primitive
 
 FLAT_DN = 170.0
 
@@ -19,8 +19,17 @@ FLAT_DN = 170.0
 def _signal(parts, px_per_m, uv, angle_rad=0.0, blur_sigma_px=0.0, shape=(400, 520)):
     """Coverage image (target signal / (|C| B)) of the silhouette on a flat sky, before noise."""
     flat = np.full(shape, FLAT_DN, np.float32)
-    image = scene.render(flat, (0, 0), uv, (0.0, 0.0), -0.5, None, angle_rad=angle_rad,
-                         blur_sigma_px=blur_sigma_px, shape=(parts, px_per_m))
+    image = scene.render(
+        flat,
+        (0, 0),
+        uv,
+        (0.0, 0.0),
+        -0.5,
+        None,
+        angle_rad=angle_rad,
+        blur_sigma_px=blur_sigma_px,
+        shape=(parts, px_per_m),
+    )
     return (flat - image) / np.float32(0.5 * FLAT_DN)
 
 

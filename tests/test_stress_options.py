@@ -18,10 +18,25 @@ from study.mc.studyfile import StudyError, parse_study
 
 BASE = {
     "scenario": {"name": "stress", "dynamics": "kinematic", "duration_s": 10.0, "seed": 3},
-    "host": {"aircraft": "host_uav", "north_m": 0.0, "east_m": 0.0, "altitude_m": 300.0, "heading_deg": 0.0,
-             "flight_path_deg": 0.0, "airspeed_m_s": 20.0},
-    "intruder": {"aircraft": "host_uav", "north_m": 3000.0, "east_m": 2000.0, "altitude_m": 300.0,
-                 "heading_deg": 180.0, "flight_path_deg": 0.0, "airspeed_m_s": 20.0, "span_m": 2.9},
+    "host": {
+        "aircraft": "host_uav",
+        "north_m": 0.0,
+        "east_m": 0.0,
+        "altitude_m": 300.0,
+        "heading_deg": 0.0,
+        "flight_path_deg": 0.0,
+        "airspeed_m_s": 20.0,
+    },
+    "intruder": {
+        "aircraft": "host_uav",
+        "north_m": 3000.0,
+        "east_m": 2000.0,
+        "altitude_m": 300.0,
+        "heading_deg": 180.0,
+        "flight_path_deg": 0.0,
+        "airspeed_m_s": 20.0,
+        "span_m": 2.9,
+    },
     "saa": {"enabled": False},
     "sensor": {"pixel_noise_px": 0.0, "detection_p50_px": 0.0, "detection_scale_px": 0.0},
 }
@@ -37,8 +52,11 @@ def make(**tables):
 
 def head_on(dynamics="kinematic", duration_s=25.0, **tables):
     """Head-on, 1000 m apart, SAA on: the intruder comes down the host's line (avoidance starts at ~2.6 s)."""
-    merged = {"scenario": {"dynamics": dynamics, "duration_s": duration_s}, "saa": {"enabled": True},
-              "intruder": {"north_m": 1000.0, "east_m": 0.0}}
+    merged = {
+        "scenario": {"dynamics": dynamics, "duration_s": duration_s},
+        "saa": {"enabled": True},
+        "intruder": {"north_m": 1000.0, "east_m": 0.0},
+    }
     for name, values in tables.items():
         merged[name] = {**merged.get(name, {}), **values}
     return make(**merged)
@@ -50,6 +68,7 @@ def _unwrap_heading(log):
 
 # --- 1. intruder behaviours ---------------------------------------------------------------------------------------
 
+
 def test_turning_intruder_heading_changes_by_rate_times_time_kinematic():
     sc = make(intruder={"behaviour": "turning", "turn_rate_deg_s": -6.0, "maneuver_start_s": 2.0})
     log = run_encounter(sc).log
@@ -59,19 +78,24 @@ def test_turning_intruder_heading_changes_by_rate_times_time_kinematic():
 
 
 def test_turning_intruder_jsbsim_follows_the_commanded_rate():
-    sc = make(scenario={"dynamics": "jsbsim", "duration_s": 10.0},
-              intruder={"behaviour": "turning", "turn_rate_deg_s": 5.0, "maneuver_start_s": 1.0})
+    sc = make(
+        scenario={"dynamics": "jsbsim", "duration_s": 10.0},
+        intruder={"behaviour": "turning", "turn_rate_deg_s": 5.0, "maneuver_start_s": 1.0},
+    )
     log = run_encounter(sc).log
-    course = np.unwrap(np.arctan2(np.gradient(log.intruder_position_ned_m[:, 1]),
-                                  np.gradient(log.intruder_position_ned_m[:, 0])))
+    course = np.unwrap(
+        np.arctan2(np.gradient(log.intruder_position_ned_m[:, 1]), np.gradient(log.intruder_position_ned_m[:, 0]))
+    )
     turned_deg = math.degrees(course[-5] - course[15])  # t = 1.5 .. 9.5 s
     assert turned_deg == pytest.approx(5.0 * 8.0, abs=4.0)
 
 
 def test_climbing_intruder_altitude_follows_the_first_order_closed_form():
     rate, start, k = 2.0, 3.0, 0.5  # FLIGHT_PATH_GAIN_1_S: gamma -> gamma_d with time constant 1/k
-    sc = make(intruder={"behaviour": "climbing", "vertical_rate_m_s": rate, "maneuver_start_s": start},
-              scenario={"duration_s": 15.0})
+    sc = make(
+        intruder={"behaviour": "climbing", "vertical_rate_m_s": rate, "maneuver_start_s": start},
+        scenario={"duration_s": 15.0},
+    )
     log = run_encounter(sc).log
     tau = np.clip(log.t_s - start, 0.0, None)
     climb = -(log.intruder_position_ned_m[:, 2] - log.intruder_position_ned_m[0, 2])
@@ -81,8 +105,10 @@ def test_climbing_intruder_altitude_follows_the_first_order_closed_form():
 
 
 def test_climbing_intruder_jsbsim_reaches_the_vertical_rate():
-    sc = make(scenario={"dynamics": "jsbsim", "duration_s": 14.0},
-              intruder={"behaviour": "climbing", "vertical_rate_m_s": -2.0, "maneuver_start_s": 1.0})
+    sc = make(
+        scenario={"dynamics": "jsbsim", "duration_s": 14.0},
+        intruder={"behaviour": "climbing", "vertical_rate_m_s": -2.0, "maneuver_start_s": 1.0},
+    )
     log = run_encounter(sc).log
     h = -log.intruder_position_ned_m[:, 2]
     late_rate = (h[-1] - h[-31]) / 3.0  # last 3 s
@@ -92,8 +118,7 @@ def test_climbing_intruder_jsbsim_reaches_the_vertical_rate():
 @pytest.mark.parametrize("law", ["pure", "lead"])
 def test_pursuit_intruder_closes_faster_than_straight(law):
     # A crossing that passes far ahead of the host when flown straight; the pursuer steers at the host from 1 s.
-    tables = dict(scenario={"duration_s": 20.0},
-                  intruder={"north_m": 1500.0, "east_m": 1500.0, "heading_deg": 300.0})
+    tables = dict(scenario={"duration_s": 20.0}, intruder={"north_m": 1500.0, "east_m": 1500.0, "heading_deg": 300.0})
     straight = run_encounter(make(**tables)).log
     tables["intruder"] = {**tables["intruder"], "behaviour": "pursuit", "pursuit_law": law, "maneuver_start_s": 1.0}
     pursuit = run_encounter(make(**tables)).log
@@ -108,6 +133,7 @@ def test_pursuit_intruder_closes_faster_than_straight(law):
 
 
 # --- 2. atmosphere ------------------------------------------------------------------------------------------------
+
 
 def test_wind_drifts_lone_aircraft_by_wind_times_time_kinematic():
     calm = run_encounter(make()).log
@@ -145,6 +171,7 @@ def test_turbulence_grows_with_level_and_is_reproducible():
 
 # --- 3. constant-speed assumption ---------------------------------------------------------------------------------
 
+
 def test_throttle_fixed_at_trim_lets_airspeed_drop_in_a_pitch_up_avoidance():
     # The intruder comes head-on 60 m below: the host pulls up (positive pitch-rate commands).
     tables = dict(intruder={"north_m": 1000.0, "east_m": 0.0, "altitude_m": 240.0})
@@ -156,14 +183,19 @@ def test_throttle_fixed_at_trim_lets_airspeed_drop_in_a_pitch_up_avoidance():
 
 # --- 4. onboard pipeline ------------------------------------------------------------------------------------------
 
+
 def test_roll_compensation_hands_the_saa_the_zero_roll_bearings():
     tables = dict(autopilot={"turn_mode": "bank"}, intruder={"north_m": 1000.0, "east_m": 30.0})
     on = run_encounter(head_on("jsbsim", 12.0, saa={"roll_compensation": True}, **tables)).log
     off = run_encounter(head_on("jsbsim", 12.0, **tables)).log
     for log, compensated in ((on, True), (off, False)):
         rel = log.intruder_position_ned_m - log.host_position_ned_m
-        level = np.array([bearing_from_body(rotation_body_from_ned(0.0, th, ps) @ r)
-                          for (_, th, ps), r in zip(log.host_euler_rad, rel, strict=True)])
+        level = np.array(
+            [
+                bearing_from_body(rotation_body_from_ned(0.0, th, ps) @ r)
+                for (_, th, ps), r in zip(log.host_euler_rad, rel, strict=True)
+            ]
+        )
         banked = np.abs(log.host_euler_rad[:, 0]) > math.radians(5.0)
         seen = ~np.isnan(log.saa_bearing_rad[:, 0]) & banked
         assert seen.sum() > 10
@@ -183,14 +215,16 @@ def test_range_oracle_hands_the_true_range_and_changes_de_dt():
 
 
 def test_fixed_turn_logic_turns_away_from_an_intruder_on_the_right():
-    log = run_encounter(head_on(duration_s=8.0, saa={"logic": "fixed_turn"},
-                                intruder={"north_m": 1000.0, "east_m": 30.0})).log
+    log = run_encounter(
+        head_on(duration_s=8.0, saa={"logic": "fixed_turn"}, intruder={"north_m": 1000.0, "east_m": 30.0})
+    ).log
     active = log.saa_active
     assert active.any()
     np.testing.assert_allclose(log.saa_command_rad_s[active, 1], -0.35)  # intruder right -> turn left at the limit
 
 
 # --- 5. assumption-violation metrics ------------------------------------------------------------------------------
+
 
 def test_rate_tracking_error_matches_an_independent_recomputation():
     result = run_encounter(head_on("jsbsim", 12.0, autopilot={"turn_mode": "bank"}))
@@ -219,6 +253,7 @@ def test_rate_tracking_error_is_nan_without_avoidance():
 
 # --- 6. the same options as study arm overrides -------------------------------------------------------------------
 
+
 def arms(**data):
     return parse_arms("study.toml", data, 5)
 
@@ -227,25 +262,54 @@ def test_stress_overrides_are_accepted_and_reach_the_scenario():
     from study.mc.flight import encounter_scenario, saa_params
 
     overrides = {
-        "saa.logic": "constant_bearing", "saa.roll_compensation": True, "saa.range_oracle": True,
-        "autopilot.airspeed_hold": False, "intruder.behaviour": "climbing", "intruder.vertical_rate_m_s": 2.0,
-        "intruder.maneuver_start_s": 5, "atmosphere.wind_east_m_s": -3, "atmosphere.turbulence": "light",
-        "sensor.dropout_probability": 0.1, "sensor.distortion_enabled": True, "sensor.preset": "pinhole",
-        "sensor.latency_s": 0.1, "sensor.frame_rate_hz": 20.0, "sensor.max_detection_range_m": 900.0,
-        "sensor.false_alarm_rate_per_frame": 0.01, "sensor.pixel_noise_px": 2.0,
+        "saa.logic": "constant_bearing",
+        "saa.roll_compensation": True,
+        "saa.range_oracle": True,
+        "autopilot.airspeed_hold": False,
+        "intruder.behaviour": "climbing",
+        "intruder.vertical_rate_m_s": 2.0,
+        "intruder.maneuver_start_s": 5,
+        "atmosphere.wind_east_m_s": -3,
+        "atmosphere.turbulence": "light",
+        "sensor.dropout_probability": 0.1,
+        "sensor.distortion_enabled": True,
+        "sensor.preset": "pinhole",
+        "sensor.latency_s": 0.1,
+        "sensor.frame_rate_hz": 20.0,
+        "sensor.max_detection_range_m": 900.0,
+        "sensor.false_alarm_rate_per_frame": 0.01,
+        "sensor.pixel_noise_px": 2.0,
     }
     out = arms(arm=[{"name": "stress", "overrides": overrides}])
     arm = out[1]
     assert arm["overrides"]["saa.roll_compensation"] is True  # booleans stay booleans
     assert saa_params(arm).saa_rate_hz == 20.0
-    record = {"encounter_index": 0, "duration_s": 10.0, "flight": {"dynamics": "jsbsim"},
-              "host": {"aircraft": "host_uav", "position_ned_m": [0.0, 0.0, -300.0], "heading_rad": 0.0,
-                       "flight_path_rad": 0.0, "airspeed_m_s": 20.0},
-              "intruder": {"aircraft": "host_uav", "position_ned_m": [1000.0, 0.0, -300.0], "heading_rad": 3.14,
-                           "flight_path_rad": 0.0, "airspeed_m_s": 20.0}}
+    record = {
+        "encounter_index": 0,
+        "duration_s": 10.0,
+        "flight": {"dynamics": "jsbsim"},
+        "host": {
+            "aircraft": "host_uav",
+            "position_ned_m": [0.0, 0.0, -300.0],
+            "heading_rad": 0.0,
+            "flight_path_rad": 0.0,
+            "airspeed_m_s": 20.0,
+        },
+        "intruder": {
+            "aircraft": "host_uav",
+            "position_ned_m": [1000.0, 0.0, -300.0],
+            "heading_rad": 3.14,
+            "flight_path_rad": 0.0,
+            "airspeed_m_s": 20.0,
+        },
+    }
     sc = encounter_scenario(record, arm, seed=1)
-    assert (sc.logic, sc.roll_compensation, sc.range_oracle, sc.airspeed_hold) == ("constant_bearing", True, True,
-                                                                                  False)
+    assert (sc.logic, sc.roll_compensation, sc.range_oracle, sc.airspeed_hold) == (
+        "constant_bearing",
+        True,
+        True,
+        False,
+    )
     assert sc.intruder_behaviour == "climbing" and sc.intruder_maneuver.vertical_rate_m_s == 2.0
     assert sc.atmosphere.wind_ned_m_s == (0.0, -3.0, 0.0) and sc.atmosphere.turbulence == "light"
     assert sc.sensor.dropout_probability == 0.1 and sc.sensor.latency_s == 0.1
@@ -293,8 +357,8 @@ dynamics = "%s"
 
 UNFLYABLE = [
     ("host_uav", 20.0, "kinematic", ("autopilot.airspeed_hold", False), "airspeed_hold = false needs a throttle"),
-    ("host_uav", 20.0, "kinematic", ("atmosphere.turbulence", "light"), "turbulence = \"light\" is not modelled"),
-    ("host_uav", 20.0, "kinematic", ("autopilot.turn_mode", "bank"), "turn_mode = \"bank\" needs a bank angle"),
+    ("host_uav", 20.0, "kinematic", ("atmosphere.turbulence", "light"), 'turbulence = "light" is not modelled'),
+    ("host_uav", 20.0, "kinematic", ("autopilot.turn_mode", "bank"), 'turn_mode = "bank" needs a bank angle'),
     ("c172p", 50.0, "jsbsim", ("intruder.behaviour", "pursuit"), '"pursuit" needs a rate autopilot.*c172p'),
     ("c172p", 50.0, "jsbsim", ("atmosphere.wind_east_m_s", 4.0), "wind_east_m_s = 4 needs .*rate autopilot.*c172p"),
 ]
@@ -312,8 +376,9 @@ def test_study_file_refuses_what_its_flight_model_cannot_fly(aircraft, speed, dy
 
 
 @pytest.mark.parametrize("aircraft, speed, dynamics, override, match", UNFLYABLE)
-def test_an_unflyable_arm_gets_one_message_from_the_study_file_and_from_its_flight(aircraft, speed, dynamics,
-                                                                                   override, match):
+def test_an_unflyable_arm_gets_one_message_from_the_study_file_and_from_its_flight(
+    aircraft, speed, dynamics, override, match
+):
     """The study file's check and the builder of the arm's flights (study.mc.flight -> build_scenario ->
     check_flyable) apply the same rules (study.encounter.flyable): the same message, each with its own prefix."""
     from study.mc.flight import encounter_scenario
@@ -384,12 +449,17 @@ def test_study_manoeuvre_can_be_timed_from_each_encounters_closest_approach():
 def test_late_detections_are_derotated_with_the_roll_at_capture():
     """Bank mode, roll compensation and 0.2 s latency: the bearing handed to the SAA at frame k is the level-frame
     bearing of frame k - 2, when it was captured (de-rotated with the roll of then, not of now)."""
-    tables = dict(autopilot={"turn_mode": "bank"}, intruder={"north_m": 1000.0, "east_m": 30.0},
-                  sensor={"latency_s": 0.2})
+    tables = dict(
+        autopilot={"turn_mode": "bank"}, intruder={"north_m": 1000.0, "east_m": 30.0}, sensor={"latency_s": 0.2}
+    )
     log = run_encounter(head_on("jsbsim", 12.0, saa={"roll_compensation": True}, **tables)).log
     rel = log.intruder_position_ned_m - log.host_position_ned_m
-    level = np.array([bearing_from_body(rotation_body_from_ned(0.0, th, ps) @ r)
-                      for (_, th, ps), r in zip(log.host_euler_rad, rel, strict=True)])
+    level = np.array(
+        [
+            bearing_from_body(rotation_body_from_ned(0.0, th, ps) @ r)
+            for (_, th, ps), r in zip(log.host_euler_rad, rel, strict=True)
+        ]
+    )
     roll_changing = np.abs(np.diff(log.host_euler_rad[:, 0], prepend=0.0)) > math.radians(0.5)
     seen = ~np.isnan(log.saa_bearing_rad[:, 0])
     seen[:2] = False

@@ -69,12 +69,18 @@ def fake_fly(record, arm, seed):
     maneuvered = bool(arm["saa_enabled"]) and abs(g["miss_horizontal_m"]) < 750.0
     nmac = horizontal < m.NMAC_HORIZONTAL_M and vertical < m.NMAC_VERTICAL_M
     return {
-        "min_separation_m": math.hypot(horizontal, vertical), "t_min_s": g["time_to_cpa_s"],
-        "horizontal_sep_m": horizontal, "vertical_sep_m": vertical, "nmac": nmac,
+        "min_separation_m": math.hypot(horizontal, vertical),
+        "t_min_s": g["time_to_cpa_s"],
+        "horizontal_sep_m": horizontal,
+        "vertical_sep_m": vertical,
+        "nmac": nmac,
         "lowc": horizontal < m.WELL_CLEAR_HORIZONTAL_M and vertical < m.WELL_CLEAR_VERTICAL_M,
-        "maneuvered": maneuvered, "avoid_start_s": 10.0 if maneuvered else math.nan,
-        "avoid_stop_s": 20.0 if maneuvered else math.nan, "n_switches": 1 if maneuvered else 0,
-        "max_path_deviation_m": gain, "time_to_rejoin_s": 5.0 if maneuvered else math.nan,
+        "maneuvered": maneuvered,
+        "avoid_start_s": 10.0 if maneuvered else math.nan,
+        "avoid_stop_s": 20.0 if maneuvered else math.nan,
+        "n_switches": 1 if maneuvered else 0,
+        "max_path_deviation_m": gain,
+        "time_to_rejoin_s": 5.0 if maneuvered else math.nan,
         "outcome": "nmac" if nmac else "completed",
     }
 

@@ -45,8 +45,9 @@ def test_encounter_set_round_trip(tmp_path, encounters, ext):
 def test_minimal_track_file_derives_rates(tmp_path):
     """Only the five required columns: speed, heading and rates come from the positions."""
     t = np.arange(5.0)
-    df = pd.DataFrame({"encounter_id": 3, "time_s": t, "north_m": 30.0 * t, "east_m": 40.0 * t,
-                       "altitude_m": 100.0 + 2.0 * t})
+    df = pd.DataFrame(
+        {"encounter_id": 3, "time_s": t, "north_m": 30.0 * t, "east_m": 40.0 * t, "altitude_m": 100.0 + 2.0 * t}
+    )
     df.to_csv(tmp_path / "min.csv", index=False)
     tr = read_tracks(tmp_path / "min.csv")[3]
     np.testing.assert_allclose(tr.airspeed_m_s, math.sqrt(50.0**2 + 2.0**2))
@@ -56,11 +57,19 @@ def test_minimal_track_file_derives_rates(tmp_path):
 
 def test_bad_files_named(tmp_path):
     pd.DataFrame({"encounter_id": [0, 0], "time_s": [0.0, 1.0], "north_m": [0.0, 1.0]}).to_csv(
-        tmp_path / "a.csv", index=False)
+        tmp_path / "a.csv", index=False
+    )
     with pytest.raises(TrackFileError, match=r"a.csv: missing column\(s\) east_m, altitude_m"):
         read_tracks(tmp_path / "a.csv")
-    pd.DataFrame({"encounter_id": [0, 0], "time_s": [0.0, 0.0], "north_m": [0.0, 1.0], "east_m": [0.0, 0.0],
-                  "altitude_m": [1.0, 1.0]}).to_csv(tmp_path / "b.csv", index=False)
+    pd.DataFrame(
+        {
+            "encounter_id": [0, 0],
+            "time_s": [0.0, 0.0],
+            "north_m": [0.0, 1.0],
+            "east_m": [0.0, 0.0],
+            "altitude_m": [1.0, 1.0],
+        }
+    ).to_csv(tmp_path / "b.csv", index=False)
     with pytest.raises(TrackFileError, match="b.csv: column time_s: need >= 2 samples per track, strictly"):
         read_tracks(tmp_path / "b.csv")
     with pytest.raises(TrackFileError, match="unknown extension '.txt'"):
@@ -80,8 +89,18 @@ def test_mitll_trajectory_import(tmp_path):
     t = np.arange(n, dtype=float)
     horiz = math.sqrt(v**2 - (dh_fpm * FT_M / 60) ** 2)
     lat = lat0 + np.degrees(horiz * t / m_radius)
-    df = pd.DataFrame({"ID": 7, "Time": t, "lat": lat, "lon": -71.0, "alt_AGL_ft": 2000.0 + dh_fpm / 60 * t,
-                       "speed_kts": speed_kt, "heading_deg": 0.0, "dh_fpm": dh_fpm})
+    df = pd.DataFrame(
+        {
+            "ID": 7,
+            "Time": t,
+            "lat": lat,
+            "lon": -71.0,
+            "alt_AGL_ft": 2000.0 + dh_fpm / 60 * t,
+            "speed_kts": speed_kt,
+            "heading_deg": 0.0,
+            "dh_fpm": dh_fpm,
+        }
+    )
     df.to_csv(tmp_path / "7.csv", index=False)
     tr = read_mitll_trajectory(tmp_path / "7.csv")[7]
     step = np.diff(tr.position_ned_m, axis=0)

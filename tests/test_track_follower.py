@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from study.errors import SAAStudyError
-from study.world.aircraft import JSBSimAircraft
-from study.world.geodesy import GeodeticOrigin
-from study.world.track_follower import GA_ENVELOPES, TimedTrack, fly_track, select_model
-from study.world.vehicle import AircraftInit
+from study.world.flight.aircraft import JSBSimAircraft
+from study.world.flight.geodesy import GeodeticOrigin
+from study.world.flight.track_follower import GA_ENVELOPES, TimedTrack, fly_track, select_model
+from study.world.flight.vehicle import AircraftInit
 
 SEA_LEVEL = GeodeticOrigin(lat_rad=math.radians(47.0), lon_rad=math.radians(8.0), height_m=0.0, terrain_height_m=0.0)
 
@@ -95,7 +95,7 @@ def test_c172p_flies_a_manoeuvring_track():
 def _array_law(f, state) -> tuple[float, float, float]:
     """The track follower's law in its former 2-3 element array form (the reference the scalar code replaces);
     advances ``f``'s integrators exactly as ``update`` does. Returns (aileron, elevator, throttle)."""
-    from study.world.track_follower import ENVELOPE_MARGIN_M_S, G_M_S2
+    from study.world.flight.track_follower import ENVELOPE_MARGIN_M_S, G_M_S2
 
     t, trk = state.t_s + f.t0_s, f.track
     p, v = np.asarray(state.position_ned_m, float), np.asarray(state.velocity_ned_m_s, float)
@@ -112,13 +112,19 @@ def _array_law(f, state) -> tuple[float, float, float]:
     v_des = v_ref[:2] + corr
     speed = max(state.airspeed_m_s, 1.0)
     course_err = math.remainder(math.atan2(v_des[1], v_des[0]) - math.atan2(v[1], v[0]), 2 * math.pi)
-    phi_c = float(np.clip(math.atan(speed * trk.course_rate_rad_s(t) / G_M_S2) + f.K_BANK_PER_RAD * course_err,
-                          -f.MAX_BANK_RAD, f.MAX_BANK_RAD))
+    phi_c = float(
+        np.clip(
+            math.atan(speed * trk.course_rate_rad_s(t) / G_M_S2) + f.K_BANK_PER_RAD * course_err,
+            -f.MAX_BANK_RAD,
+            f.MAX_BANK_RAD,
+        )
+    )
     pr, q, _ = state.body_rates_rad_s
     aileron = f.aileron_trim + f.K_AIL_PHI * (phi_c - state.roll_rad) - f.K_AIL_P * pr
     climb_cmd = -v_ref[2] + f.K_ALT_1_S * (-p_ref[2] + p[2])
-    gamma_c = float(np.clip(math.asin(float(np.clip(climb_cmd / speed, -1.0, 1.0))), -f.MAX_CLIMB_ANGLE_RAD,
-                            f.MAX_CLIMB_ANGLE_RAD))
+    gamma_c = float(
+        np.clip(math.asin(float(np.clip(climb_cmd / speed, -1.0, 1.0))), -f.MAX_CLIMB_ANGLE_RAD, f.MAX_CLIMB_ANGLE_RAD)
+    )
     gamma = math.atan2(-v[2], math.hypot(v[0], v[1]))
     f.gamma_int_rad_s = float(np.clip(f.gamma_int_rad_s + (gamma_c - gamma) * f.DT_S, -0.5, 0.5))
     theta_err = gamma_c - gamma + f.KI_GAMMA_1_S * f.gamma_int_rad_s
@@ -128,8 +134,13 @@ def _array_law(f, state) -> tuple[float, float, float]:
     if state.alpha_rad > f.ALPHA_LIMIT_RAD:
         theta_err = min(theta_err, -(state.alpha_rad - f.ALPHA_LIMIT_RAD))
     elevator = f.elevator_trim - (f.K_ELEV_THETA * theta_err - f.K_ELEV_Q * q)
-    speed_cmd = float(np.clip(math.hypot(v_des[0], v_des[1]) / max(math.cos(gamma_c), 0.5),
-                              lo + ENVELOPE_MARGIN_M_S, hi - ENVELOPE_MARGIN_M_S))
+    speed_cmd = float(
+        np.clip(
+            math.hypot(v_des[0], v_des[1]) / max(math.cos(gamma_c), 0.5),
+            lo + ENVELOPE_MARGIN_M_S,
+            hi - ENVELOPE_MARGIN_M_S,
+        )
+    )
     speed_err = speed_cmd - state.airspeed_m_s
     throttle = f.throttle_trim + f.K_THR_PER_M_S * speed_err + f.KI_THR_PER_M * f.speed_int_m
     if 0.0 < throttle < 1.0 or (throttle >= 1.0) != (speed_err > 0.0):
@@ -141,8 +152,8 @@ def test_scalar_track_law_matches_the_array_law_along_a_flight():
     """Every 10 Hz command of a flown manoeuvring track (turn, climb, slow-down, the integrators and the stall and
     envelope limits exercised by the flight) equals the former array formulation to 1e-12 (only the 2-D norms'
     last bits differ: numpy's dot against math.sqrt)."""
-    from study.world import properties as P
-    from study.world.track_follower import TrackFollower
+    from study.world.flight import properties as P
+    from study.world.flight.track_follower import TrackFollower
 
     track = manoeuvring_track()
     ac = JSBSimAircraft("c172p", origin=SEA_LEVEL)

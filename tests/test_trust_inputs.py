@@ -17,9 +17,9 @@ from study.encounter.scenario import SCENARIO_DIR, ScenarioError, load_scenario
 from study.errors import SAAStudyError
 from study.mc.stats import format_summary, summarize
 from study.mc.studyfile import StudyError, parse_study
-from study.world.aircraft import JSBSimAircraft
-from study.world.aircraft_registry import PROJECT_AIRCRAFT_DIR, SUPPORTED_AIRCRAFT
-from study.world.trim_envelope import envelopes, trimmable_range, trims
+from study.world.flight.aircraft import JSBSimAircraft
+from study.world.flight.aircraft_registry import PROJECT_AIRCRAFT_DIR, SUPPORTED_AIRCRAFT
+from study.world.flight.trim_envelope import envelopes, trimmable_range, trims
 from tests.test_mc_flights import LEVEL_STUDY
 
 HEAD_ON = (SCENARIO_DIR / "paper-1-head-on.toml").read_text()
@@ -88,8 +88,10 @@ def test_speeds_outside_the_trim_envelope_are_refused_before_flying(tmp_path):
     data["intruder"]["airspeed_m_s"] = 75.0
     data["scenario"]["dynamics"] = "kinematic"
     assert load_scenario(scenario_file(tmp_path, tomli_w.dumps(data), "k.toml")).intruder.airspeed_m_s == 75.0
-    study = LEVEL_STUDY.replace('intruder_aircraft = "host_uav"', 'intruder_aircraft = "c172p"') + \
-        '[flight]\ndynamics = "jsbsim"\n'
+    study = (
+        LEVEL_STUDY.replace('intruder_aircraft = "host_uav"', 'intruder_aircraft = "c172p"')
+        + '[flight]\ndynamics = "jsbsim"\n'
+    )
     with pytest.raises(StudyError, match=r"intruder_airspeed_m_s = 20 m/s: aircraft 'c172p' trims level"):
         parse_study("s.toml", study)
     parse_study("s.toml", study.replace("intruder_airspeed_m_s = 20.0", "intruder_airspeed_m_s = 50.0"))
@@ -98,7 +100,7 @@ def test_speeds_outside_the_trim_envelope_are_refused_before_flying(tmp_path):
 def test_a_frame_rate_that_does_not_divide_the_physics_rate_is_refused():
     # why: at 7 Hz a frame is round(120 / 7) = 17 steps, so 140 frames ("20 s") fly 19.833 s
     ac = JSBSimAircraft("host_uav")
-    from study.world.vehicle import AircraftInit
+    from study.world.flight.vehicle import AircraftInit
 
     ac.reset(AircraftInit("host_uav", (0.0, 0.0, -300.0), 0.0, 0.0, 20.0))
     ac.command_rates(0.0, 0.0)
@@ -125,8 +127,19 @@ def test_saa_mc_exits_1_when_a_run_failed_and_every_rate_shows_n_and_failures(tm
     study = tmp_path / "s.toml"
     study.write_text(LEVEL_STUDY.replace("encounters = 10", "encounters = 4"))
     out = tmp_path / "r.sqlite"
-    code = main(["mc", str(study), "--out", str(out), "--workers", "1", "--no-progress", "--flight",
-                 "tests.test_mc_flights:raising_fly"])
+    code = main(
+        [
+            "mc",
+            str(study),
+            "--out",
+            str(out),
+            "--workers",
+            "1",
+            "--no-progress",
+            "--flight",
+            "tests.test_mc_flights:raising_fly",
+        ]
+    )
     captured = capsys.readouterr()
     assert code == 1
     assert "2 stored runs failed" in captured.err and "--resume --retry-failed" in captured.err
@@ -137,10 +150,22 @@ def test_saa_mc_exits_1_when_a_run_failed_and_every_rate_shows_n_and_failures(tm
 
 
 def test_summary_rates_are_over_ok_runs_only_and_say_so():
-    rows = [{"encounter_index": i, "arm_id": 1, "arm_name": "a", "status": "ok" if i < 6 else "failed",
-             "threatening": True, "nmac": (i < 2) if i < 6 else pd.NA, "lowc": True, "maneuvered": True,
-             "min_separation_m": 10.0 if i < 6 else math.nan, "max_path_deviation_m": 1.0, "time_to_rejoin_s": 1.0}
-            for i in range(8)]
+    rows = [
+        {
+            "encounter_index": i,
+            "arm_id": 1,
+            "arm_name": "a",
+            "status": "ok" if i < 6 else "failed",
+            "threatening": True,
+            "nmac": (i < 2) if i < 6 else pd.NA,
+            "lowc": True,
+            "maneuvered": True,
+            "min_separation_m": 10.0 if i < 6 else math.nan,
+            "max_path_deviation_m": 1.0,
+            "time_to_rejoin_s": 1.0,
+        }
+        for i in range(8)
+    ]
     summary = summarize(pd.DataFrame(rows))
     row = summary.iloc[0]
     assert (row["runs"], row["failed"], row["nmac_k"], row["nmac_n"]) == (8, 2, 2, 6)
@@ -158,9 +183,13 @@ def test_a_flight_function_that_does_not_exist_is_refused_before_any_run(tmp_pat
 
 
 def test_saa_fly_refuses_bad_numbers_in_one_line(capsys):
-    for argv in (["--seconds", "-5"], ["--seconds", "nan"], ["--altitude", "5"],
-                 ["--aircraft", "c172p", "--airspeed", "75"],
-                 ["--airspeed", "17.2"]):  # trimmable at 500 m above sea level, not at the 1500 m it would fly
+    for argv in (
+        ["--seconds", "-5"],
+        ["--seconds", "nan"],
+        ["--altitude", "5"],
+        ["--aircraft", "c172p", "--airspeed", "75"],
+        ["--airspeed", "17.2"],
+    ):  # trimmable at 500 m above sea level, not at the 1500 m it would fly
         assert main(["fly", *argv]) == 2
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and "Traceback" not in err, err
@@ -170,10 +199,12 @@ def test_loading_scenarios_and_studies_reads_the_trim_envelope_without_jsbsim():
     """The envelope check reads aircraft/trim-envelopes.toml only; the aircraft wrapper (and JSBSim) is imported by
     the measurement that writes it (trim_envelope.trims), not by the loaders (a fresh interpreter, so that nothing
     this test process imported counts)."""
-    code = ("import sys; from study.encounter.scenario import load_scenario; "
-            "from study.mc.studyfile import load_study; "
-            "load_scenario('paper-1-head-on'); load_study('study/studies/example.toml'); "
-            "print(sorted(m for m in ('jsbsim', 'study.world.aircraft') if m in sys.modules))")
+    code = (
+        "import sys; from study.encounter.scenario import load_scenario; "
+        "from study.mc.studyfile import load_study; "
+        "load_scenario('paper-1-head-on'); load_study('study/studies/example.toml'); "
+        "print(sorted(m for m in ('jsbsim', 'study.world.flight.aircraft') if m in sys.modules))"
+    )
     root = Path(__file__).resolve().parents[1]
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=root, check=True)
     assert run.stdout.strip() == "[]", run.stdout + run.stderr

@@ -52,9 +52,11 @@ def one_line_error(capsys, *needles):
 
 def test_outputs_never_replace_inputs(tmp_path, results, capsys):
     store_bytes = results.read_bytes()
-    for argv in (["export", str(results), "--csv", str(results)],
-                 ["export", str(results), "--parquet", str(tmp_path / "." / "r.sqlite")],
-                 ["report", str(results), "-o", str(results), "--worst", "0"]):
+    for argv in (
+        ["export", str(results), "--csv", str(results)],
+        ["export", str(results), "--parquet", str(tmp_path / "." / "r.sqlite")],
+        ["report", str(results), "-o", str(results), "--worst", "0"],
+    ):
         assert main(argv) == 2
         one_line_error(capsys, "would destroy the input")
         assert results.read_bytes() == store_bytes
@@ -94,10 +96,14 @@ def test_bad_output_places_get_one_line(tmp_path, results, capsys):
     ro.mkdir()
     os.chmod(ro, 0o555)
     try:
-        runs = [_without_write_permission([sys.executable, "-m", "study.cli", *argv]) for argv in (
-            ["export", str(results), "--csv", str(ro / "x.csv")],
-            ["report", str(results), "-o", str(ro / "x.pdf"), "--worst", "0"],
-            ["mc", str(tmp_path / "s.toml"), "--out", str(ro / "r.sqlite"), "--no-progress"])]
+        runs = [
+            _without_write_permission([sys.executable, "-m", "study.cli", *argv])
+            for argv in (
+                ["export", str(results), "--csv", str(ro / "x.csv")],
+                ["report", str(results), "-o", str(ro / "x.pdf"), "--worst", "0"],
+                ["mc", str(tmp_path / "s.toml"), "--out", str(ro / "r.sqlite"), "--no-progress"],
+            )
+        ]
     finally:
         os.chmod(ro, 0o755)
     for run in runs:
@@ -145,8 +151,9 @@ def test_names_used_in_paths_stay_inside_the_output_folder(tmp_path, capsys):
     assert safe_name("../../x") == "x" and safe_name("/etc/passwd") == "etc_passwd" and safe_name("..") == "output"
     scenario = tmp_path / "evil.toml"
     text = HEAD_ON.read_text().replace('name = "paper-1-head-on"', 'name = "../../escaped"')
-    scenario.write_text(text.replace('dynamics = "jsbsim"', 'dynamics = "kinematic"').replace(
-        "duration_s = 60.0", "duration_s = 5.0"))
+    scenario.write_text(
+        text.replace('dynamics = "jsbsim"', 'dynamics = "kinematic"').replace("duration_s = 60.0", "duration_s = 5.0")
+    )
     out = tmp_path / "deep" / "a" / "out"
     assert main(["demo", "--scenario", str(scenario), "--out", str(out)]) == 0
     written = sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*") if p.is_file())
@@ -159,9 +166,26 @@ def test_ctrl_c_stops_saa_mc_cleanly_and_prints_the_resume_command(tmp_path):
     study.write_text(LEVEL_STUDY.replace("encounters = 10", "encounters = 40"))
     out = tmp_path / "r.sqlite"
     env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg")
-    proc = subprocess.Popen([sys.executable, "-m", "study.cli", "mc", str(study), "--out", str(out), "--workers",
-                             "1", "--no-progress", "--flight", "tests.test_mc_flights:slow_fly"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "study.cli",
+            "mc",
+            str(study),
+            "--out",
+            str(out),
+            "--workers",
+            "1",
+            "--no-progress",
+            "--flight",
+            "tests.test_mc_flights:slow_fly",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
     try:
         assert wait_for_rows(out, 2, timeout_s=60.0) >= 2
         proc.send_signal(signal.SIGINT)

@@ -100,8 +100,10 @@ def test_every_run_records_the_code_identity_and_resume_refuses_other_code(tmp_p
     ident = code_identity()
     assert " src " in ident and " jsbsim " in ident and " numpy " in ident
     conn = sqlite3.connect(out)
-    conn.execute("UPDATE runs SET code_identity = 'saa-envelope 0.0.9 src 000000000000 jsbsim 1.0 numpy 1.0' "
-                 "WHERE encounter_index = 0")
+    conn.execute(
+        "UPDATE runs SET code_identity = 'saa-envelope 0.0.9 src 000000000000 jsbsim 1.0 numpy 1.0' "
+        "WHERE encounter_index = 0"
+    )
     conn.commit()
     conn.close()
     st = ResultStore(out)
@@ -133,10 +135,21 @@ def test_a_finished_store_on_read_only_media_can_be_exported_and_nothing_is_writ
     os.chmod(media / "r.sqlite", 0o444)
     os.chmod(media, 0o555)
     try:
-        done = _without_write_permission([sys.executable, "-m", "study.cli", "export", str(media / "r.sqlite"),
-                                          "--csv", str(tmp_path / "r.csv"), "--summary"])
-        refused = _without_write_permission([sys.executable, "-m", "study.cli", "export", str(media / "r.sqlite"),
-                                             "--csv", str(media / "r.csv")])
+        done = _without_write_permission(
+            [
+                sys.executable,
+                "-m",
+                "study.cli",
+                "export",
+                str(media / "r.sqlite"),
+                "--csv",
+                str(tmp_path / "r.csv"),
+                "--summary",
+            ]
+        )
+        refused = _without_write_permission(
+            [sys.executable, "-m", "study.cli", "export", str(media / "r.sqlite"), "--csv", str(media / "r.csv")]
+        )
     finally:
         os.chmod(media, 0o755)
     assert done.returncode == 0, done.stderr
@@ -162,8 +175,11 @@ def test_unusable_results_files_give_one_line(tmp_path, capsys, damage):
         st = ResultStore(out)
         st.initialise(study, resume=False)
         st.close()
-    for argv in (["report", str(out), "-o", str(tmp_path / "x.pdf"), "--worst", "0"],
-                 ["export", str(out), "--csv", str(tmp_path / "x.csv")], ["export", str(out), "--summary"]):
+    for argv in (
+        ["report", str(out), "-o", str(tmp_path / "x.pdf"), "--worst", "0"],
+        ["export", str(out), "--csv", str(tmp_path / "x.csv")],
+        ["export", str(out), "--summary"],
+    ):
         assert main(argv) == 2
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and str(out) in err, err

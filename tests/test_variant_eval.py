@@ -21,14 +21,25 @@ def _results():
     rows = []
     for i in range(5):
         for arm in ARMS:
-            rows.append(dict(
-                encounter=i, arm=arm, weight=[1.0, 2.0, 3.0, 4.0, 9.0][i], flux_weight_m_s=1.0,
-                nmac=bool(nmac[arm][i]), maneuvered=bool(man[arm][i]), near_2x=[True, True, True, False, True][i],
-                lowc=[True, True, False, False, True][i],
-                failed=(i == 4 and arm == "variant"), first_detect_s=[20.0, 30.0, 50.5, 55.0, 0.0][i],
-                first_in_view_s=0.0, t_cpa_s=60.0, max_cross_track_m=10.0 * (i + 1) if arm == "variant" else 0.0,
-                rms_cross_track_m=1.0, time_off_path_s=2.0,
-            ))
+            rows.append(
+                dict(
+                    encounter=i,
+                    arm=arm,
+                    weight=[1.0, 2.0, 3.0, 4.0, 9.0][i],
+                    flux_weight_m_s=1.0,
+                    nmac=bool(nmac[arm][i]),
+                    maneuvered=bool(man[arm][i]),
+                    near_2x=[True, True, True, False, True][i],
+                    lowc=[True, True, False, False, True][i],
+                    failed=(i == 4 and arm == "variant"),
+                    first_detect_s=[20.0, 30.0, 50.5, 55.0, 0.0][i],
+                    first_in_view_s=0.0,
+                    t_cpa_s=60.0,
+                    max_cross_track_m=10.0 * (i + 1) if arm == "variant" else 0.0,
+                    rms_cross_track_m=1.0,
+                    time_off_path_s=2.0,
+                )
+            )
     return pd.DataFrame(rows)
 
 
@@ -75,11 +86,18 @@ def test_path_deviation_and_view_times_of_one_flight():
     false = np.zeros(n, bool)
     false[(t >= 35.0) & (t < 42.0)] = True  # false alarms do not count as a detection
     detection[false] = (10.0, 10.0)
-    log = SimpleNamespace(t_s=t, intruder_position_ned_m=host + (0.0, 400.0, -40.0),
-                          true_bearing_rad=np.column_stack([az, np.zeros(n)]), detection_px=detection,
-                          detection_false=false, host_position_ned_m=host, path_origin_ned_m=np.array([0, 0, -300.0]),
-                          path_direction_ned=np.array([1.0, 0.0, 0.0]), wind_ned_m_s=np.zeros(3),
-                          path_waypoints_ned_m=None)
+    log = SimpleNamespace(
+        t_s=t,
+        intruder_position_ned_m=host + (0.0, 400.0, -40.0),
+        true_bearing_rad=np.column_stack([az, np.zeros(n)]),
+        detection_px=detection,
+        detection_false=false,
+        host_position_ned_m=host,
+        path_origin_ned_m=np.array([0, 0, -300.0]),
+        path_direction_ned=np.array([1.0, 0.0, 0.0]),
+        wind_ned_m_s=np.zeros(3),
+        path_waypoints_ned_m=None,
+    )
     res = SimpleNamespace(log=log, metrics=SimpleNamespace(t_min_s=55.0, n_switches=3, avoid_start_s=44.0))
     q = run_quantities(res, PinholeCamera())
     assert q["first_in_view_s"] == pytest.approx(30.0, abs=0.01)

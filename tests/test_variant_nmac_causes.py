@@ -9,15 +9,17 @@ import numpy as np
 import pytest
 
 _spec = importlib.util.spec_from_file_location(
-    "variant_nmac_causes", Path(__file__).resolve().parents[1] / "scripts" / "variant_nmac_causes.py")
+    "variant_nmac_causes", Path(__file__).resolve().parents[1] / "scripts" / "variant_nmac_causes.py"
+)
 causes = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(causes)
 
 
 def _head_on(range_m=2000.0, v=20.0):
     t = np.arange(0.0, 120.0, 0.5)
-    track = SimpleNamespace(t_s=t, position_ned_m=np.column_stack([range_m - v * t, np.zeros_like(t),
-                                                                   np.full_like(t, -300.0)]))
+    track = SimpleNamespace(
+        t_s=t, position_ned_m=np.column_stack([range_m - v * t, np.zeros_like(t), np.full_like(t, -300.0)])
+    )
     return SimpleNamespace(intruder=track, host_speed_m_s=v, host_altitude_m=300.0)
 
 

@@ -12,7 +12,7 @@ import pytest
 
 from study.encounter.engine import run_encounter
 from study.encounter.scenario import ScenarioError, scenario_from_mapping
-from study.world.guidance import RouteFollower, WaypointPath
+from study.world.flight.guidance import RouteFollower, WaypointPath
 from tests.conftest import HEAD_ON_SCENARIO
 
 CORNER_N_M = 500.0
@@ -61,8 +61,9 @@ def test_kinematic_host_switches_where_the_carrot_passes_the_corner_and_settles(
     assert np.max(np.abs(north[settled] - CORNER_N_M)) < 0.5
     assert log.host_position_ned_m[-1, 1] > 900.0  # it went east
     # the stored deviation metric is measured from the polyline (the closed form above), not the first leg
-    assert res.metrics.max_path_deviation_m == pytest.approx(np.max(polyline_distance_m(log.host_position_ned_m)),
-                                                             abs=1e-9)
+    assert res.metrics.max_path_deviation_m == pytest.approx(
+        np.max(polyline_distance_m(log.host_position_ned_m)), abs=1e-9
+    )
 
 
 def test_route_follower_switches_by_along_track_distance_only():
@@ -82,16 +83,19 @@ def test_jsbsim_host_flies_each_segment_with_the_line_guidance():
     assert np.max(np.abs(log.host_position_ned_m[settled, 2] + 300.0)) < 2.0
 
 
-@pytest.mark.parametrize(("waypoints", "match"), [
-    ([[0.0, 0.0, -300.0]], r"waypoints_ned_m\[0\] = \[0.0, 0.0, -300.0\] is within 1 m of the point before it"),
-    ([[500.0, 0.0, -300.0], [500.0, 0.5, -300.0]], r"waypoints_ned_m\[1\] .* within 1 m of the point before it"),
-    ([[100.0, 0.0]], r"waypoints_ned_m\[0\] = \[100.0, 0.0\]; allowed \[north_m, east_m, down_m\]"),
-    ([[100.0, 0.0, -10.0]], r"waypoints_ned_m\[0\] down_m = -10.0 is out of range; allowed -6000 .. -30"),
-    ([[100.0, 0.0, math.nan]], r"waypoints_ned_m\[0\] down_m = nan is out of range; allowed -100000 .. 100000"),
-    ([[100.0, 1e6, -300.0]], r"waypoints_ned_m\[0\] east_m = 1000000.0 is out of range; allowed -100000 .. 100000"),
-    ([[100.0, True, -300.0]], r"waypoints_ned_m\[0\] east_m must be a number"),
-    ("north", "waypoints_ned_m must be a list of"),
-])
+@pytest.mark.parametrize(
+    ("waypoints", "match"),
+    [
+        ([[0.0, 0.0, -300.0]], r"waypoints_ned_m\[0\] = \[0.0, 0.0, -300.0\] is within 1 m of the point before it"),
+        ([[500.0, 0.0, -300.0], [500.0, 0.5, -300.0]], r"waypoints_ned_m\[1\] .* within 1 m of the point before it"),
+        ([[100.0, 0.0]], r"waypoints_ned_m\[0\] = \[100.0, 0.0\]; allowed \[north_m, east_m, down_m\]"),
+        ([[100.0, 0.0, -10.0]], r"waypoints_ned_m\[0\] down_m = -10.0 is out of range; allowed -6000 .. -30"),
+        ([[100.0, 0.0, math.nan]], r"waypoints_ned_m\[0\] down_m = nan is out of range; allowed -100000 .. 100000"),
+        ([[100.0, 1e6, -300.0]], r"waypoints_ned_m\[0\] east_m = 1000000.0 is out of range; allowed -100000 .. 100000"),
+        ([[100.0, True, -300.0]], r"waypoints_ned_m\[0\] east_m must be a number"),
+        ("north", "waypoints_ned_m must be a list of"),
+    ],
+)
 def test_bad_waypoints_get_one_line_errors(waypoints, match):
     with pytest.raises(ScenarioError, match=match) as err:
         scenario(waypoints=waypoints)
@@ -101,6 +105,9 @@ def test_bad_waypoints_get_one_line_errors(waypoints, match):
 def test_a_misspelt_waypoints_field_is_refused_naming_the_schema_field():
     d = tomllib.loads(HEAD_ON_SCENARIO)
     d["host"]["waypoint_ned_m"] = WAYPOINTS
-    with pytest.raises(ScenarioError, match=r"^wp.toml: \[host\]: unknown field\(s\) waypoint_ned_m; allowed: .*"
-                                            r"airspeed_m_s, waypoints_ned_m$"):
+    with pytest.raises(
+        ScenarioError,
+        match=r"^wp.toml: \[host\]: unknown field\(s\) waypoint_ned_m; allowed: .*"
+        r"airspeed_m_s, waypoints_ned_m$",
+    ):
         scenario_from_mapping(d, "wp.toml")

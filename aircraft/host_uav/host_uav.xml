@@ -141,7 +141,7 @@
     </location>
   </mass_balance>
 
-  <!-- No ground contacts. The study ends every flight at 20 m above ground (study.world.aircraft.DivergenceLimits
+  <!-- No ground contacts. The study ends every flight at 20 m above ground (study.world.flight.aircraft.DivergenceLimits
        .min_agl_m), where no contact point (all within 1.5 m of the CG) can touch, so contacts would add exactly
        zero force; JSBSim still locates each of them against the terrain every step, ~15 % of a step with the six
        skids and wingtips this model had (flights bit-identical without them; aircraft/README.md). [OURS] -->

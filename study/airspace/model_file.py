@@ -22,9 +22,16 @@ import numpy as np
 from study.errors import SAAStudyError
 
 SECTIONS = (
-    "labels_initial", "G_initial", "r_initial", "N_initial",
-    "labels_transition", "G_transition", "r_transition", "N_transition",
-    "boundaries", "resample_rates",
+    "labels_initial",
+    "G_initial",
+    "r_initial",
+    "N_initial",
+    "labels_transition",
+    "G_transition",
+    "r_transition",
+    "N_transition",
+    "boundaries",
+    "resample_rates",
 )
 
 

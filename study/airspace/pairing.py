@@ -40,8 +40,10 @@ class PiecewiseUniform:
     def __post_init__(self):
         e, p = np.asarray(self.edges, float), np.asarray(self.proportions, float)
         if e.size != p.size + 1 or np.any(np.diff(e) <= 0) or np.any(p < 0) or p.sum() <= 0:
-            raise ValueError(f"piecewise uniform: need increasing edges and one proportion >= 0 per bin, got "
-                             f"{self.edges} / {self.proportions}")
+            raise ValueError(
+                f"piecewise uniform: need increasing edges and one proportion >= 0 per bin, got "
+                f"{self.edges} / {self.proportions}"
+            )
 
     def _mass(self) -> np.ndarray:
         p = np.asarray(self.proportions, float)
@@ -77,14 +79,22 @@ class MissDistances:
     hmd_nominal: PiecewiseUniform = field(default_factory=lambda: uniform(2000 * FT_M))
     vmd_nominal: PiecewiseUniform = field(default_factory=lambda: uniform(300 * FT_M))
     # MIT LL's FWSE example: proportions 1 1 5 5 1 1 on HMD +-(0, 500, 1000, 2000) ft and VMD +-(0, 100, 200, 300) ft
-    hmd_proposal: PiecewiseUniform = field(default_factory=lambda: PiecewiseUniform(
-        tuple(x * FT_M for x in (-2000, -1000, -500, 0, 500, 1000, 2000)), (1, 1, 5, 5, 1, 1)))
-    vmd_proposal: PiecewiseUniform = field(default_factory=lambda: PiecewiseUniform(
-        tuple(x * FT_M for x in (-300, -200, -100, 0, 100, 200, 300)), (1, 1, 5, 5, 1, 1)))
+    hmd_proposal: PiecewiseUniform = field(
+        default_factory=lambda: PiecewiseUniform(
+            tuple(x * FT_M for x in (-2000, -1000, -500, 0, 500, 1000, 2000)), (1, 1, 5, 5, 1, 1)
+        )
+    )
+    vmd_proposal: PiecewiseUniform = field(
+        default_factory=lambda: PiecewiseUniform(
+            tuple(x * FT_M for x in (-300, -200, -100, 0, 100, 200, 300)), (1, 1, 5, 5, 1, 1)
+        )
+    )
 
     def __post_init__(self):
-        for nom, prop, what in ((self.hmd_nominal, self.hmd_proposal, "hmd"),
-                                (self.vmd_nominal, self.vmd_proposal, "vmd")):
+        for nom, prop, what in (
+            (self.hmd_nominal, self.hmd_proposal, "hmd"),
+            (self.vmd_nominal, self.vmd_proposal, "vmd"),
+        ):
             if prop.edges[0] > nom.edges[0] or prop.edges[-1] < nom.edges[-1]:
                 raise ValueError(f"{what}: the proposal must cover the nominal support")
 
@@ -98,7 +108,8 @@ class MissDistances:
         """P(|HMD| < horizontal_m and |VMD| < vertical_m) under the nominal, closed form (independent dimensions);
         with the NMAC cylinder (``study.encounter.metrics``) the designed-NMAC probability."""
         return self.hmd_nominal.probability(-horizontal_m, horizontal_m) * self.vmd_nominal.probability(
-            -vertical_m, vertical_m)
+            -vertical_m, vertical_m
+        )
 
 
 @dataclass(frozen=True)
@@ -132,8 +143,11 @@ class Encounter:
 
 
 def relative_speed(host_m_s: float, intruder_h_m_s: float, vertical_rel_m_s: float, psi_rad) -> np.ndarray:
-    return np.sqrt((intruder_h_m_s * np.cos(psi_rad) - host_m_s) ** 2 + (intruder_h_m_s * np.sin(psi_rad)) ** 2
-                   + vertical_rel_m_s**2)
+    return np.sqrt(
+        (intruder_h_m_s * np.cos(psi_rad) - host_m_s) ** 2
+        + (intruder_h_m_s * np.sin(psi_rad)) ** 2
+        + vertical_rel_m_s**2
+    )
 
 
 def sample_relative_heading(rng, host_m_s: float, intruder_h_m_s: float, vertical_rel_m_s: float) -> float:
@@ -145,8 +159,9 @@ def sample_relative_heading(rng, host_m_s: float, intruder_h_m_s: float, vertica
             return psi
 
 
-def place(track: Track, k: int, psi_rad: float, hmd_m: float, vmd_m: float, host_speed_m_s: float,
-          host_altitude_m: float) -> Track:
+def place(
+    track: Track, k: int, psi_rad: float, hmd_m: float, vmd_m: float, host_speed_m_s: float, host_altitude_m: float
+) -> Track:
     """Rotate and translate ``track`` so that at sample k it meets the host (north at host_speed) as designed."""
     rot = psi_rad - track.heading_rad[k]
     c, s = math.cos(rot), math.sin(rot)
@@ -159,11 +174,13 @@ def place(track: Track, k: int, psi_rad: float, hmd_m: float, vmd_m: float, host
     norm = float(np.hypot(*v_rel))
     perp = np.array([-v_rel[1], v_rel[0]]) / norm if norm > 1e-9 else np.array([0.0, 1.0])
     offset = hmd_m * perp
-    pos = np.column_stack([
-        north + host_speed_m_s * t_ca + offset[0],
-        east + offset[1],
-        rel[:, 2] - (host_altitude_m + vmd_m),
-    ])
+    pos = np.column_stack(
+        [
+            north + host_speed_m_s * t_ca + offset[0],
+            east + offset[1],
+            rel[:, 2] - (host_altitude_m + vmd_m),
+        ]
+    )
     return replace(track, position_ned_m=pos, heading_rad=track.heading_rad + rot)
 
 
@@ -188,7 +205,8 @@ def pair(model: UncorrelatedModel, design: PairingDesign, rng: np.random.Generat
             flux = float(relative_speed(design.host_speed_m_s, horiz, dz, grid).mean())
             return Encounter(float(k), hmd, vmd, psi, w, flux, design.host_speed_m_s, design.host_altitude_m, placed)
     raise TrackSamplingError(
-        f"no intruder track fits the design {design} (hmd {hmd:.0f} m, vmd {vmd:.0f} m) in {MAX_GEOMETRY_DRAWS} draws")
+        f"no intruder track fits the design {design} (hmd {hmd:.0f} m, vmd {vmd:.0f} m) in {MAX_GEOMETRY_DRAWS} draws"
+    )
 
 
 def sample_encounters(model: UncorrelatedModel, design: PairingDesign, seed: int, n: int) -> list[Encounter]:

@@ -119,8 +119,13 @@ class UncorrelatedModel:
             raise TrackSamplingError(
                 f"{self.file.path.name}: altitude {altitude_ft:.0f} ft outside the model's scope {lo:.0f}-{hi:.0f} ft"
             )
-        return int(np.clip(np.searchsorted(self.file.boundaries[self.iL], altitude_ft, side="right"), 1,
-                           self.file.initial.cardinality[self.iL]))
+        return int(
+            np.clip(
+                np.searchsorted(self.file.boundaries[self.iL], altitude_ft, side="right"),
+                1,
+                self.file.initial.cardinality[self.iL],
+            )
+        )
 
     def evidence(self, cond: Conditioning) -> dict[int, int]:
         name = self.file.path.name
@@ -128,7 +133,8 @@ class UncorrelatedModel:
         if cond.airspace_class is not None:
             if cond.airspace_class not in AIRSPACE_CLASSES:
                 raise TrackSamplingError(
-                    f"{name}: airspace_class {cond.airspace_class!r} not one of {', '.join(AIRSPACE_CLASSES)}")
+                    f"{name}: airspace_class {cond.airspace_class!r} not one of {', '.join(AIRSPACE_CLASSES)}"
+                )
             ev[self.iA] = AIRSPACE_CLASSES.index(cond.airspace_class)
         layer = cond.altitude_layer
         if cond.altitude_ft is not None:
@@ -136,8 +142,10 @@ class UncorrelatedModel:
             if layer is not None and layer != from_alt:
                 raise TrackSamplingError(f"{name}: altitude_ft {cond.altitude_ft} is not in layer {layer}")
             layer = from_alt
-        for idx, value, what in ((self.iL, layer, "altitude_layer"), (self.iG, cond.geographic_domain,
-                                                                        "geographic_domain")):
+        for idx, value, what in (
+            (self.iL, layer, "altitude_layer"),
+            (self.iG, cond.geographic_domain, "geographic_domain"),
+        ):
             if value is None:
                 continue
             r = int(self.file.initial.cardinality[idx])

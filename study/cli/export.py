@@ -10,21 +10,39 @@ import sys
 
 
 def register(sub) -> None:
-    p = sub.add_parser("export", help="export a Monte Carlo results file (or re-flown time series) to CSV / Parquet",
-                       description="Write one row per flown (encounter, arm) of a results file written by saa mc; "
-                                   "or, with --timeseries / --timeseries-worst, re-fly the chosen runs from their "
-                                   "seeds and write one row per frame of each.")
+    p = sub.add_parser(
+        "export",
+        help="export a Monte Carlo results file (or re-flown time series) to CSV / Parquet",
+        description="Write one row per flown (encounter, arm) of a results file written by saa mc; "
+        "or, with --timeseries / --timeseries-worst, re-fly the chosen runs from their "
+        "seeds and write one row per frame of each.",
+    )
     p.add_argument("results", help="results file (SQLite) written by saa mc")
     p.add_argument("--csv", default=None, help="write a CSV file")
     p.add_argument("--parquet", default=None, help="write a Parquet file")
     p.add_argument("--summary", action="store_true", help="print the per-arm rates with confidence intervals")
-    p.add_argument("--encounters", default=None, metavar="SET.parquet",
-                   help="an encounter-set study: write the flown encounters (track-file format, .csv or .parquet; "
-                        "docs/encounter-model.md), which a study with source = \"table\" flies again")
-    p.add_argument("--timeseries", type=int, nargs="+", default=None, metavar="RUN_ID",
-                   help="re-fly these runs (run_id column of the export) and write their time series")
-    p.add_argument("--timeseries-worst", type=int, default=None, metavar="N",
-                   help="re-fly the N equipped runs with the smallest minimum separation and write their time series")
+    p.add_argument(
+        "--encounters",
+        default=None,
+        metavar="SET.parquet",
+        help="an encounter-set study: write the flown encounters (track-file format, .csv or .parquet; "
+        'docs/encounter-model.md), which a study with source = "table" flies again',
+    )
+    p.add_argument(
+        "--timeseries",
+        type=int,
+        nargs="+",
+        default=None,
+        metavar="RUN_ID",
+        help="re-fly these runs (run_id column of the export) and write their time series",
+    )
+    p.add_argument(
+        "--timeseries-worst",
+        type=int,
+        default=None,
+        metavar="N",
+        help="re-fly the N equipped runs with the smallest minimum separation and write their time series",
+    )
     p.set_defaults(func=_run)
 
 
@@ -40,8 +58,11 @@ def _run(args) -> int:
         print("saa export: --timeseries / --timeseries-worst need --csv and/or --parquet", file=sys.stderr)
         return 2
     if args.timeseries_worst is not None and args.timeseries_worst < 1:
-        print(f"saa export: --timeseries-worst = {args.timeseries_worst}: allowed 1 or more (the N equipped runs "
-              "with the smallest minimum separation)", file=sys.stderr)
+        print(
+            f"saa export: --timeseries-worst = {args.timeseries_worst}: allowed 1 or more (the N equipped runs "
+            "with the smallest minimum separation)",
+            file=sys.stderr,
+        )
         return 2
     from study.mc.store import StoreError, require_runs, stored_identities, write_frame
     from study.outputs import check_output
@@ -90,8 +111,10 @@ def _encounters(results: str, target: str) -> int:
         raise StoreError(f"{target}: --encounters must end in .csv or .parquet")
     pairs = stored_encounters(results)
     if not pairs:
-        raise StoreError(f"{results}: not an encounter-set store (no stored tracks); --encounters needs a study "
-                         "with [encounters], e.g. study/studies/uncor.toml")
+        raise StoreError(
+            f"{results}: not an encounter-set store (no stored tracks); --encounters needs a study "
+            "with [encounters], e.g. study/studies/uncor.toml"
+        )
     with atomic_path(target) as tmp:
         write_encounters([e for _, e in pairs], tmp, ids=[i for i, _ in pairs])
     return len(pairs)

@@ -15,8 +15,12 @@ def register(sub) -> None:
     p.add_argument("--seconds", type=float, default=60.0, help="flight time, s")
     p.add_argument("--turn-mode", choices=("skid", "bank"), default="skid", help="host only")
     p.add_argument("--airspeed", type=float, default=None, help="trim airspeed, m/s (host 20: the paper's; c172p 50)")
-    p.add_argument("--altitude", type=float, default=500.0,
-                   help="altitude above the local origin, m (the origin is 1000 m above sea level)")
+    p.add_argument(
+        "--altitude",
+        type=float,
+        default=500.0,
+        help="altitude above the local origin, m (the origin is 1000 m above sea level)",
+    )
     p.add_argument("--heading-deg", type=float, default=0.0)
     p.add_argument("--no-airspeed-hold", action="store_true", help="host: throttle fixed at trim")
     p.add_argument("--step", choices=("none", "pitch", "yaw"), default="none", help="host: rate step command")
@@ -30,14 +34,18 @@ def _run(args) -> int:
     import numpy as np
 
     from study.errors import AircraftDiverged, SAAStudyError
-    from study.world.aircraft import JSBSimAircraft
-    from study.world.autopilot import TurnMode
-    from study.world.geodesy import GeodeticOrigin
-    from study.world.vehicle import AircraftInit
+    from study.world.flight.aircraft import JSBSimAircraft
+    from study.world.flight.autopilot import TurnMode
+    from study.world.flight.geodesy import GeodeticOrigin
+    from study.world.flight.vehicle import AircraftInit
 
-    for flag, value, low in (("--seconds", args.seconds, 0.1), ("--step-rate", abs(args.step_rate), 0.0),
-                             ("--step-at", args.step_at, 0.0), ("--step-duration", args.step_duration, 0.0),
-                             ("--altitude", args.altitude, 30.0)):
+    for flag, value, low in (
+        ("--seconds", args.seconds, 0.1),
+        ("--step-rate", abs(args.step_rate), 0.0),
+        ("--step-at", args.step_at, 0.0),
+        ("--step-duration", args.step_duration, 0.0),
+        ("--altitude", args.altitude, 30.0),
+    ):
         if not (math.isfinite(value) and value >= low):
             print(f"saa fly: {flag} = {value:g}: allowed a finite number >= {low:g}", file=sys.stderr)
             return 2
@@ -46,7 +54,7 @@ def _run(args) -> int:
     heading = math.radians(args.heading_deg)
     init = AircraftInit(model, (0.0, 0.0, -args.altitude), heading, 0.0, airspeed)
     try:
-        from study.world.trim_envelope import check_trimmable
+        from study.world.flight.trim_envelope import check_trimmable
 
         # the envelope is tabled above sea level; this command flies above GeodeticOrigin's default height
         above_sea_m = GeodeticOrigin().height_m + args.altitude
@@ -108,16 +116,22 @@ def _run(args) -> int:
 
 def _trim_failed(model: str, airspeed_m_s: float, altitude_m: float, origin_height_m: float) -> str:
     """One line for a trim that failed: the aircraft, speed and altitude, and what to change."""
-    from study.world.trim_envelope import envelopes, trimmable_range
+    from study.world.flight.trim_envelope import envelopes, trimmable_range
 
     above_sea_m = origin_height_m + altitude_m
     top_m = max(envelopes()[model]["altitudes_m"])
     lo, hi = trimmable_range(model, above_sea_m, above_sea_m)
     if above_sea_m > top_m:
-        change = (f"its trim envelope is measured up to {top_m:g} m above sea level (aircraft/trim-envelopes.toml); "
-                  f"choose --altitude <= {top_m - origin_height_m:g}")
+        change = (
+            f"its trim envelope is measured up to {top_m:g} m above sea level (aircraft/trim-envelopes.toml); "
+            f"choose --altitude <= {top_m - origin_height_m:g}"
+        )
     else:
-        change = (f"choose --airspeed in {lo:g} .. {hi:g} m/s (aircraft/trim-envelopes.toml), a lower --altitude or "
-                  "another --aircraft")
-    return (f"saa fly: aircraft {model!r} does not trim level at --airspeed {airspeed_m_s:g} m/s, --altitude "
-            f"{altitude_m:g} m ({above_sea_m:g} m above sea level); {change}")
+        change = (
+            f"choose --airspeed in {lo:g} .. {hi:g} m/s (aircraft/trim-envelopes.toml), a lower --altitude or "
+            "another --aircraft"
+        )
+    return (
+        f"saa fly: aircraft {model!r} does not trim level at --airspeed {airspeed_m_s:g} m/s, --altitude "
+        f"{altitude_m:g} m ({above_sea_m:g} m above sea level); {change}"
+    )

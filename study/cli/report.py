@@ -8,20 +8,24 @@ from pathlib import Path
 
 def register(sub) -> None:
     p = sub.add_parser(
-        "report", help="write the PDF report of a Monte Carlo results file",
+        "report",
+        help="write the PDF report of a Monte Carlo results file",
         description="Summary, separation CDF, rates per arm, sensitivity to swept parameters and outcome maps from "
-                    "a results file written by saa mc; the worst N equipped runs (smallest minimum separation) are "
-                    "re-flown from their stored seeds, with the unequipped run of the same encounter, and drawn "
-                    "one page each. A re-flown run whose metrics differ from the stored ones is named in a warning.",
+        "a results file written by saa mc; the worst N equipped runs (smallest minimum separation) are "
+        "re-flown from their stored seeds, with the unequipped run of the same encounter, and drawn "
+        "one page each. A re-flown run whose metrics differ from the stored ones is named in a warning.",
     )
     p.add_argument("results", help="results file (SQLite) written by saa mc")
     p.add_argument("-o", "--out", required=True, type=Path, help="PDF file to write")
     p.add_argument("--worst", type=int, default=3, metavar="N", help="re-fly and draw the N worst runs (default 3)")
     p.add_argument("--arm", default=None, help="take the worst runs of this arm only (default: any equipped arm)")
     p.add_argument("--png-dir", type=Path, default=None, help="also write one PNG per page here")
-    p.add_argument("--stress", action="store_true",
-                   help="a stress study (study/studies/stress.toml): write the stress report instead, with the "
-                        "holds/degrades/breaks table and the worst encounter of every arm (--worst is per arm)")
+    p.add_argument(
+        "--stress",
+        action="store_true",
+        help="a stress study (study/studies/stress.toml): write the stress report instead, with the "
+        "holds/degrades/breaks table and the worst encounter of every arm (--worst is per arm)",
+    )
     p.set_defaults(func=_run)
 
 
@@ -48,8 +52,11 @@ def _run(args) -> int:
 
         equipped = [a["name"] for a in stored_arms(args.results) if a["saa_enabled"]]
         if args.arm not in equipped:
-            print(f"saa report: --arm {args.arm!r} is not an equipped arm of {args.results}; choose one of "
-                  f"{', '.join(equipped)}", file=sys.stderr)
+            print(
+                f"saa report: --arm {args.arm!r} is not an equipped arm of {args.results}; choose one of "
+                f"{', '.join(equipped)}",
+                file=sys.stderr,
+            )
             return 2
     identities = stored_identities(args.results)
     if len(identities) > 1:
@@ -62,8 +69,9 @@ def _run(args) -> int:
             warning = mismatch_warning(result) if result is not None else None
             if warning:
                 print(warning, file=sys.stderr)
-    paths = write_report(lambda pdf, png: write_study_report(args.results, pdf, reflown=pairs, png_dir=png),
-                         args.out, args.png_dir)
+    paths = write_report(
+        lambda pdf, png: write_study_report(args.results, pdf, reflown=pairs, png_dir=png), args.out, args.png_dir
+    )
     pngs = f", {len(paths) - 1} PNGs in {args.png_dir}" if args.png_dir else ""
     print(f"{args.out}: study report, {len(pairs)} worst runs re-flown{pngs}")
     return 0
@@ -83,7 +91,8 @@ def _stress(args) -> int:
             if warning:
                 print(warning, file=sys.stderr)
             pairs.append((on, off))
-    paths = write_report(lambda pdf, png: write_stress_report(args.results, pdf, reflown=pairs, png_dir=png),
-                         args.out, args.png_dir)
+    paths = write_report(
+        lambda pdf, png: write_stress_report(args.results, pdf, reflown=pairs, png_dir=png), args.out, args.png_dir
+    )
     print(f"{args.out}: stress report ({len(paths) - 1} PNGs), worst encounter of {len(pairs)} arms re-flown")
     return 0

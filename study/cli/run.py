@@ -45,8 +45,9 @@ def _run(args) -> int:
         from reports.encounter_report import write_encounter_report
         from study.outputs import write_report
 
-        paths = write_report(lambda pdf, png: write_encounter_report(on, off, pdf, png_dir=png), args.report,
-                             args.report.with_suffix(""))
+        paths = write_report(
+            lambda pdf, png: write_encounter_report(on, off, pdf, png_dir=png), args.report, args.report.with_suffix("")
+        )
         print(f"report: {args.report} ({len(paths)} files)")
     return 0
 

@@ -7,54 +7,97 @@ import shlex
 import sys
 from pathlib import Path
 
-from study.world.sensor_profile import FALSE_TRACK_RULES, TARGET_SHAPES
+from study.world.sensing.sensor_profile import FALSE_TRACK_RULES, TARGET_SHAPES
 
 
 def register(sub) -> None:
-    p = sub.add_parser("sensor", help="calibrate or show a sensor profile (study/sensors/<name>.toml)",
-                       description="Sensor profiles: the statistical detector fitted to the image-level CMO-HMM "
-                                   "pipeline (docs/sensor.md).")
+    p = sub.add_parser(
+        "sensor",
+        help="calibrate or show a sensor profile (study/world/sensing/profiles/<name>.toml)",
+        description="Sensor profiles: the statistical detector fitted to the image-level CMO-HMM "
+        "pipeline (docs/sensor.md).",
+    )
     actions = p.add_subparsers(dest="action", metavar="ACTION")
     c = actions.add_parser("calibrate", help="fly synthetic approaches through the image pipeline and fit a profile")
-    c.add_argument("--name", required=True, help="profile name: writes study/sensors/<name>.toml")
+    c.add_argument("--name", required=True, help="profile name: writes study/world/sensing/profiles/<name>.toml")
     c.add_argument("--approaches", type=int, default=8, help="approaches per class and background (default 8)")
-    c.add_argument("--sky-frames", type=int, default=300_000,
-                   help="target-free 256 px window frames per background on which false tracks are counted "
-                        "(default 300000: 0.26 full-frame hours)")
-    c.add_argument("--false-tracks-per-hour", type=float, default=1.7,
-                   help="false-track budget per full-frame hour that sets the threshold: the lowest whose rate "
-                        "(--false-track-rule) is within it (default 1.7, Lai et al. 2011)")
-    c.add_argument("--false-track-rule", choices=FALSE_TRACK_RULES, default="upper",
-                   help="upper (default): the measured rate's exact 95 %% upper bound is within the budget, so the "
-                        "budget is demonstrated (no false track counted needs 3.69 / budget full-frame hours: pool "
-                        "counts with --false-track-counts); point: the measured rate itself")
-    c.add_argument("--shape", choices=TARGET_SHAPES, default="ellipse",
-                   help="the target the approaches draw: ellipse (default; what 'realistic' was fitted on: one "
-                        "ellipse of span x height) or faithful (the head-on silhouettes of "
-                        "study/world/imaging/silhouette.py: Cessna 172S 3.89 m^2, Aerosonde-class UAV 0.118 m^2)")
+    c.add_argument(
+        "--sky-frames",
+        type=int,
+        default=300_000,
+        help="target-free 256 px window frames per background on which false tracks are counted "
+        "(default 300000: 0.26 full-frame hours)",
+    )
+    c.add_argument(
+        "--false-tracks-per-hour",
+        type=float,
+        default=1.7,
+        help="false-track budget per full-frame hour that sets the threshold: the lowest whose rate "
+        "(--false-track-rule) is within it (default 1.7, Lai et al. 2011)",
+    )
+    c.add_argument(
+        "--false-track-rule",
+        choices=FALSE_TRACK_RULES,
+        default="upper",
+        help="upper (default): the measured rate's exact 95 %% upper bound is within the budget, so the "
+        "budget is demonstrated (no false track counted needs 3.69 / budget full-frame hours: pool "
+        "counts with --false-track-counts); point: the measured rate itself",
+    )
+    c.add_argument(
+        "--shape",
+        choices=TARGET_SHAPES,
+        default="ellipse",
+        help="the target the approaches draw: ellipse (default; what 'realistic' was fitted on: one "
+        "ellipse of span x height) or faithful (the head-on silhouettes of "
+        "study/world/sensing/imaging/silhouette.py: Cessna 172S 3.89 m^2, Aerosonde-class UAV 0.118 m^2)",
+    )
     c.add_argument("--workers", type=int, default=1, help="processes for the two backgrounds' sky frames (1 or 2)")
     c.add_argument("--seed", type=int, default=1)
-    c.add_argument("--out", default=None, help="write here instead of study/sensors/<name>.toml")
+    c.add_argument("--out", default=None, help="write here instead of study/world/sensing/profiles/<name>.toml")
     c.add_argument("--records", default=None, help="also save the approaches' per-frame records here (.npz)")
-    c.add_argument("--false-track-counts", nargs="+", default=[], metavar="FILE",
-                   help="further false-track counts (python -m study.world.false_track_count, JSON lines) added to "
-                        "the calibration's own per background before the threshold and rate are chosen")
+    c.add_argument(
+        "--false-track-counts",
+        nargs="+",
+        default=[],
+        metavar="FILE",
+        help="further false-track counts (python -m study.world.sensing.calibration.false_track_count, JSON "
+        "lines) added to the calibration's own per background before the threshold and rate are chosen",
+    )
     c.set_defaults(func=_calibrate)
-    f = actions.add_parser("false-tracks", help="a profile's own false-track count pooled with further counts: the "
-                                                "ladder near the threshold, the threshold the rule picks, its rate")
+    f = actions.add_parser(
+        "false-tracks",
+        help="a profile's own false-track count pooled with further counts: the "
+        "ladder near the threshold, the threshold the rule picks, its rate",
+    )
     f.add_argument("--profile", default="realistic", help="sensor profile (default realistic)")
-    f.add_argument("--counts", nargs="+", required=True, metavar="FILE",
-                   help="counts of python -m study.world.false_track_count (JSON lines)")
-    f.add_argument("--false-tracks-per-hour", type=float, default=None,
-                   help="budget of the threshold rule (default: the profile's)")
-    f.add_argument("--false-track-rule", choices=FALSE_TRACK_RULES, default=None,
-                   help="the threshold rule (default: the profile's; see saa sensor calibrate --help)")
+    f.add_argument(
+        "--counts",
+        nargs="+",
+        required=True,
+        metavar="FILE",
+        help="counts of python -m study.world.sensing.calibration.false_track_count (JSON lines)",
+    )
+    f.add_argument(
+        "--false-tracks-per-hour",
+        type=float,
+        default=None,
+        help="budget of the threshold rule (default: the profile's)",
+    )
+    f.add_argument(
+        "--false-track-rule",
+        choices=FALSE_TRACK_RULES,
+        default=None,
+        help="the threshold rule (default: the profile's; see saa sensor calibrate --help)",
+    )
     f.set_defaults(func=_false_tracks)
     s = actions.add_parser("show", help="print a profile's ranges at P(detect) 0.5 and 0.9 per class and background")
     s.add_argument("name")
     s.set_defaults(func=_show)
-    m = actions.add_parser("compare", help="fly encounters with the image pipeline in the loop and with the "
-                                           "statistical detector; compare detection range and NMAC")
+    m = actions.add_parser(
+        "compare",
+        help="fly encounters with the image pipeline in the loop and with the "
+        "statistical detector; compare detection range and NMAC",
+    )
     m.add_argument("--profile", default="realistic", help="sensor profile (default realistic)")
     m.add_argument("--background", default="blue_sky", choices=("blue_sky", "clutter"))
     m.add_argument("--encounters", type=int, default=50)
@@ -67,13 +110,16 @@ def register(sub) -> None:
 
 
 def _calibrate(args) -> int:
-    from study.world.calibration import calibrate, profile_toml, sky_seeds
-    from study.world.false_track_count import load_extra
-    from study.world.sensor_params import SensorParams
-    from study.world.sensor_profile import PROFILE_DIR, parse_profile
+    from study.world.sensing.calibration.calibrate import calibrate, profile_toml, sky_seeds
+    from study.world.sensing.calibration.false_track_count import load_extra
+    from study.world.sensing.sensor_params import SensorParams
+    from study.world.sensing.sensor_profile import PROFILE_DIR, parse_profile
 
-    for flag, value, lo in (("--approaches", args.approaches, 1), ("--sky-frames", args.sky_frames, 500),
-                            ("--workers", args.workers, 1)):
+    for flag, value, lo in (
+        ("--approaches", args.approaches, 1),
+        ("--sky-frames", args.sky_frames, 500),
+        ("--workers", args.workers, 1),
+    ):
         if value < lo:
             print(f"saa sensor calibrate: {flag} must be >= {lo}, got {value}", file=sys.stderr)
             return 2
@@ -87,9 +133,18 @@ def _calibrate(args) -> int:
     command = regenerate_command(args)
     try:
         extra = load_extra(args.false_track_counts, sky_seeds(args.seed))
-        cal = calibrate(fx, args.approaches, args.sky_frames, args.seed, args.false_tracks_per_hour,
-                        progress=lambda m: print(m, flush=True), workers=args.workers, extra=extra,
-                        rule=args.false_track_rule, shape=args.shape)
+        cal = calibrate(
+            fx,
+            args.approaches,
+            args.sky_frames,
+            args.seed,
+            args.false_tracks_per_hour,
+            progress=lambda m: print(m, flush=True),
+            workers=args.workers,
+            extra=extra,
+            rule=args.false_track_rule,
+            shape=args.shape,
+        )
     except (ValueError, OSError) as exc:
         print(f"saa sensor calibrate: {exc}", file=sys.stderr)
         return 2
@@ -116,9 +171,21 @@ def _calibrate(args) -> int:
 def regenerate_command(args) -> str:
     """The provenance line: every option that determines the profile, none that only names an output
     (``--out``, ``--records``) or the machine (``--workers``), so anyone can re-run it from the repository root."""
-    parts = ["saa sensor calibrate", "--name", shlex.quote(args.name), "--approaches", str(args.approaches),
-             "--sky-frames", str(args.sky_frames), "--false-tracks-per-hour", f"{args.false_tracks_per_hour:g}",
-             "--false-track-rule", getattr(args, "false_track_rule", "upper"), "--seed", str(args.seed)]
+    parts = [
+        "saa sensor calibrate",
+        "--name",
+        shlex.quote(args.name),
+        "--approaches",
+        str(args.approaches),
+        "--sky-frames",
+        str(args.sky_frames),
+        "--false-tracks-per-hour",
+        f"{args.false_tracks_per_hour:g}",
+        "--false-track-rule",
+        getattr(args, "false_track_rule", "upper"),
+        "--seed",
+        str(args.seed),
+    ]
     if getattr(args, "shape", "ellipse") != "ellipse":  # recorded only off the default: old commands stay as they are
         parts += ["--shape", args.shape]
     if getattr(args, "false_track_counts", None):
@@ -127,8 +194,8 @@ def regenerate_command(args) -> str:
 
 
 def _false_tracks(args) -> int:
-    from study.world.false_track_count import ladder_report, load_extra, profile_own
-    from study.world.sensor_profile import BACKGROUNDS, load_profile
+    from study.world.sensing.calibration.false_track_count import ladder_report, load_extra, profile_own
+    from study.world.sensing.sensor_profile import BACKGROUNDS, load_profile
 
     try:
         prof = load_profile(args.profile)
@@ -139,8 +206,10 @@ def _false_tracks(args) -> int:
         return 2
     budget = prof.false_track_budget_per_hour if args.false_tracks_per_hour is None else args.false_tracks_per_hour
     if not budget > 0.0:
-        print(f"saa sensor false-tracks: the budget must be > 0 per hour, got {budget:g} "
-              "(give --false-tracks-per-hour)", file=sys.stderr)
+        print(
+            f"saa sensor false-tracks: the budget must be > 0 per hour, got {budget:g} (give --false-tracks-per-hour)",
+            file=sys.stderr,
+        )
         return 2
     for bg in sorted(set(own) | set(extra), key=BACKGROUNDS.index):
         m, x = own.get(bg), extra.get(bg)
@@ -155,7 +224,7 @@ def _false_tracks(args) -> int:
 
 
 def _show(args) -> int:
-    from study.world.sensor_profile import BACKGROUNDS, load_profile
+    from study.world.sensing.sensor_profile import BACKGROUNDS, load_profile
 
     try:
         prof = load_profile(args.name)
@@ -163,16 +232,26 @@ def _show(args) -> int:
         print(f"saa sensor show: {exc}", file=sys.stderr)
         return 2
     rho = ", ".join(f"{bg} {prof.persistence_for(bg):.3f}" for bg in BACKGROUNDS)
-    print(f"{prof.path}: {prof.shape} targets, fx {prof.fx_px:.1f} px, persistence {rho}, "
-          f"acquisition {prof.acquisition_frames} frames")
+    print(
+        f"{prof.path}: {prof.shape} targets, fx {prof.fx_px:.1f} px, persistence {rho}, "
+        f"acquisition {prof.acquisition_frames} frames"
+    )
     print(f"{'class':<12}{'background':<11}{'R(0.5) m':>10}{'R(0.9) m':>10}{'false/h':>9}  measured (95 %)")
     for cls in prof.classes:
         for bg in BACKGROUNDS:
             m = (prof.false_tracks_measured or {}).get(bg)
-            measured = (f"  {m.onsets} in {m.exposure_h:.3f} h ({m.frames} frames): "
-                        f"[{m.low_per_hour:.2f}, {m.high_per_hour:.2f}]") if m else "  not measured"
-            print(f"{cls.name:<12}{bg:<11}{prof.range_at(cls, bg, 0.5):>10.0f}{prof.range_at(cls, bg, 0.9):>10.0f}"
-                  f"{prof.false_tracks_per_hour[bg]:>9.2f}{measured}")
+            measured = (
+                (
+                    f"  {m.onsets} in {m.exposure_h:.3f} h ({m.frames} frames): "
+                    f"[{m.low_per_hour:.2f}, {m.high_per_hour:.2f}]"
+                )
+                if m
+                else "  not measured"
+            )
+            print(
+                f"{cls.name:<12}{bg:<11}{prof.range_at(cls, bg, 0.5):>10.0f}{prof.range_at(cls, bg, 0.9):>10.0f}"
+                f"{prof.false_tracks_per_hour[bg]:>9.2f}{measured}"
+            )
     return 0
 
 
@@ -191,7 +270,7 @@ def _compare(args) -> int:
     except ValueError as exc:
         print(f"saa sensor compare: {exc}", file=sys.stderr)
         return 2
-    from study.world.vehicle import FlightModel
+    from study.world.flight.vehicle import FlightModel
 
     dynamics = FlightModel(args.dynamics) if args.dynamics else base.dynamics
     base = dataclasses.replace(base, sensor=sensor, dynamics=dynamics)

@@ -33,4 +33,5 @@ def check_frame_rate(physics_rate_hz: float, frame_rate_hz: float, where: str, f
         shown = ", ".join(f"{r:g}" for r in allowed_frame_rates(physics_rate_hz, 4.0) if (2 * r).is_integer())
         raise FrameRateError(
             f"{where} {field} = {frame_rate_hz:g} does not divide the physics rate {physics_rate_hz:g} Hz "
-            f"(a frame must be a whole number of physics steps, or the clocks drift); allowed e.g. {shown}")
+            f"(a frame must be a whole number of physics steps, or the clocks drift); allowed e.g. {shown}"
+        )

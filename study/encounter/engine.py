@@ -32,11 +32,11 @@ from study.encounter.log import EncounterLog
 from study.encounter.metrics import Metrics, compute_metrics
 from study.encounter.scenario import Scenario, check_flyable
 from study.errors import AircraftDiverged
-from study.world.autopilot import TurnMode
-from study.world.camera_choice import make_sensor
-from study.world.guidance import PathFollower, RouteFollower, StraightPath, WaypointPath
-from study.world.sensor import body_xyz
-from study.world.vehicle import AircraftInit, FlightModel, Vehicle
+from study.world.flight.autopilot import TurnMode
+from study.world.flight.guidance import PathFollower, RouteFollower, StraightPath, WaypointPath
+from study.world.flight.vehicle import AircraftInit, FlightModel, Vehicle
+from study.world.sensing.camera_choice import make_sensor
+from study.world.sensing.sensor import body_xyz
 
 
 class Outcome(enum.Enum):
@@ -61,8 +61,11 @@ class EncounterResult:
 def planned_path(init: AircraftInit, saa, waypoints_ned_m=()) -> PathFollower | RouteFollower:
     """The pre-defined trajectory T(t): the straight line the aircraft starts on, flown by the path follower; or,
     with ``waypoints_ned_m``, the polyline from the start through them, flown segment by segment."""
-    options = {"pitch_rate_limit_rad_s": saa.pitch_rate_limit_rad_s, "yaw_rate_limit_rad_s": saa.yaw_rate_limit_rad_s,
-               "return_lookahead_m": saa.return_waypoint_m}
+    options = {
+        "pitch_rate_limit_rad_s": saa.pitch_rate_limit_rad_s,
+        "yaw_rate_limit_rad_s": saa.yaw_rate_limit_rad_s,
+        "return_lookahead_m": saa.return_waypoint_m,
+    }
     if len(waypoints_ned_m):
         return RouteFollower(WaypointPath([init.position_ned_m, *waypoints_ned_m]), **options)
     return PathFollower(StraightPath(init.position_ned_m, init.heading_rad, init.flight_path_rad), **options)
@@ -83,13 +86,13 @@ def make_vehicle(init: AircraftInit, scenario: Scenario, role: str, seed: int | 
     scenario's) seeds the turbulence."""
     atmosphere = scenario.atmosphere
     if scenario.dynamics is FlightModel.KINEMATIC:
-        from study.world.kinematic import KinematicAircraft
+        from study.world.flight.kinematic import KinematicAircraft
 
         if atmosphere.windy:
             return KinematicAircraft(init, name=role, wind_ned_m_s=atmosphere.wind_ned_m_s)
         return KinematicAircraft(init, name=role)
-    from study.world.aircraft import JSBSimAircraft
-    from study.world.geodesy import GeodeticOrigin
+    from study.world.flight.aircraft import JSBSimAircraft
+    from study.world.flight.geodesy import GeodeticOrigin
 
     origin = GeodeticOrigin(
         lat_rad=math.radians(scenario.origin_lat_deg),
@@ -106,7 +109,10 @@ def make_vehicle(init: AircraftInit, scenario: Scenario, role: str, seed: int | 
         aircraft.reset(init, turn_mode=turn_mode, airspeed_hold=airspeed_hold)
     else:  # steady wind and turbulence (seeded from the run seed, one stream per aircraft)
         aircraft.reset(
-            init, turn_mode=turn_mode, airspeed_hold=airspeed_hold, wind_ned_m_s=atmosphere.wind_ned_m_s,
+            init,
+            turn_mode=turn_mode,
+            airspeed_hold=airspeed_hold,
+            wind_ned_m_s=atmosphere.wind_ned_m_s,
             turbulence=atmosphere.turbulence,
             turbulence_seed=turbulence_seed(scenario.seed if seed is None else seed, role),
         )
@@ -134,11 +140,17 @@ def fly_straight(vehicle: Vehicle, init: AircraftInit) -> None:
     )
 
 
-def run_encounter(scenario: Scenario, saa_enabled: bool | None = None, seed: int | None = None,
-                  intruder_track=None, metrics_only: bool = False,
-                  logic_options: dict | None = None) -> EncounterResult:
+def run_encounter(
+    scenario: Scenario,
+    saa_enabled: bool | None = None,
+    seed: int | None = None,
+    intruder_track=None,
+    metrics_only: bool = False,
+    logic_options: dict | None = None,
+) -> EncounterResult:
     """Fly one encounter closed loop. ``saa_enabled`` overrides the scenario; ``seed`` the scenario's seed.
-    ``intruder_track``: a ``study.world.track_follower.TimedTrack`` the (JSBSim GA) intruder follows instead of its
+    ``intruder_track``: a ``study.world.flight.track_follower.TimedTrack`` the (JSBSim GA) intruder follows instead of
+    its
     behaviour (an MIT LL encounter, ``study.mc.encounter_set``). ``metrics_only``: log only the signals the metrics
     read (a Monte Carlo run; the metrics are the same, the log's other signals stay NaN / empty).
     ``logic_options``: the avoidance logic's constructor options (a variant's parameters, study.mc.variant_eval)."""
@@ -159,7 +171,13 @@ def run_encounter(scenario: Scenario, saa_enabled: bool | None = None, seed: int
         outcome = Outcome.NMAC
     m.outcome = outcome.value
     return EncounterResult(
-        scenario=scenario, saa_enabled=saa_on, outcome=outcome, log=log, metrics=m, error=error, failure=failure,
+        scenario=scenario,
+        saa_enabled=saa_on,
+        outcome=outcome,
+        log=log,
+        metrics=m,
+        error=error,
+        failure=failure,
         wall_time_s=time.perf_counter() - started,
     )
 
@@ -225,8 +243,15 @@ def flown_ahead(vehicle: Vehicle, dt_s: float, n: int, chunk: int = AHEAD_FRAMES
 class _Flight:
     """One encounter being flown: set up once, then ``fly`` runs the closed loop one camera frame at a time."""
 
-    def __init__(self, scenario: Scenario, saa_on: bool, run_seed: int, intruder_track=None,
-                 metrics_only: bool = False, logic_options=None):
+    def __init__(
+        self,
+        scenario: Scenario,
+        saa_on: bool,
+        run_seed: int,
+        intruder_track=None,
+        metrics_only: bool = False,
+        logic_options=None,
+    ):
         self.scenario, self.saa_on = scenario, saa_on
         self.dt_s = 1.0 / scenario.sensor.frame_rate_hz
         self.n_frames = int(math.floor(scenario.duration_s / self.dt_s + 1e-9)) + 1
@@ -239,14 +264,16 @@ class _Flight:
         self.wind = np.asarray(scenario.atmosphere.wind_ned_m_s, dtype=float)
         self.guidance = None  # the intruder's own rate commands (a behaviour, or its line in moving air)
         if intruder_track is not None:  # a time-stamped track, flown by the GA model's own track follower
-            from study.world.track_follower import TrackFollower
+            from study.world.flight.track_follower import TrackFollower
 
             self.intruder.follow(TrackFollower(self.intruder, intruder_track))
         else:
             fly_straight(self.intruder, scenario.intruder)
         if intruder_track is None and (scenario.intruder_behaviour is not Behaviour.STRAIGHT or self.windy):
             self.guidance = IntruderGuidance(
-                scenario.intruder_behaviour, scenario.intruder_maneuver, scenario.intruder,
+                scenario.intruder_behaviour,
+                scenario.intruder_maneuver,
+                scenario.intruder,
                 bank_turns=scenario.turn_mode is TurnMode.BANK and scenario.dynamics is FlightModel.JSBSIM,
             )
         self.recorder = (_MetricsRecorder if metrics_only else _Recorder)(self.n_frames)
@@ -340,9 +367,20 @@ class _MetricsRecorder:
     arrays at the end (an encounter may stop early). This one logs only what the metrics read (a Monte Carlo run);
     the other signals come out NaN / False / zero, the values of a frame that logs nothing."""
 
-    SIGNALS = ("t_s", "host_position_ned_m", "intruder_position_ned_m", "host_euler_rad", "host_rates_rad_s",
-               "host_airspeed_m_s", "host_beta_rad", "detection_px", "detection_false", "command_rad_s", "saa_active",
-               "saa_after_loss")
+    SIGNALS = (
+        "t_s",
+        "host_position_ned_m",
+        "intruder_position_ned_m",
+        "host_euler_rad",
+        "host_rates_rad_s",
+        "host_airspeed_m_s",
+        "host_beta_rad",
+        "detection_px",
+        "detection_false",
+        "command_rad_s",
+        "saa_active",
+        "saa_after_loss",
+    )
 
     def __init__(self, n: int):
         self.n = 0
@@ -354,8 +392,20 @@ class _MetricsRecorder:
 
     def add(self, k, t, hs, ist, det, cmd, flown, host) -> None:
         """The signals ``compute_metrics`` reads (and the mode sequence)."""
-        (t_s, host_position, intruder_position, host_euler, host_rates, host_airspeed, host_beta, detection_px,
-         detection_false, command, saa_active, saa_after_loss) = self._appends
+        (
+            t_s,
+            host_position,
+            intruder_position,
+            host_euler,
+            host_rates,
+            host_airspeed,
+            host_beta,
+            detection_px,
+            detection_false,
+            command,
+            saa_active,
+            saa_after_loss,
+        ) = self._appends
         t_s(t)
         host_position(hs.position_ned_m)
         intruder_position(ist.position_ned_m)
@@ -391,7 +441,8 @@ class _MetricsRecorder:
             rows = self.rows.get(name)
             arrays[name] = np.full((n, *shape), fill, dtype=dtype) if rows is None else column(rows[:n], shape, dtype)
         return EncounterLog(
-            **arrays, mode=self.mode[:n],
+            **arrays,
+            mode=self.mode[:n],
             wind_ned_m_s=np.zeros(3) if wind_ned_m_s is None else np.asarray(wind_ned_m_s, dtype=float),
             surfaces={key: np.asarray(v[:n]) for key, v in self.surfaces.items()},
             path_origin_ned_m=np.asarray(path.path.points_ned_m[0], dtype=float),
@@ -440,7 +491,18 @@ class _Recorder(_MetricsRecorder):
 
 
 # the command signals of a frame without a supervisor command, and their values there
-_NO_COMMAND = {name: _SIGNALS[name][2] if not _SIGNALS[name][0] else (_SIGNALS[name][2],) * _SIGNALS[name][0][0]
-               for name in ("saa_command_rad_s", "envelope_centre_rad", "envelope_q_dot_rad_s", "envelope_radius_rad",
-                            "envelope_a_rad", "envelope_b_rad", "envelope_ellipse", "forward_in_envelope",
-                            "nearest_point_rad", "de_dt_hat_rad_s")}
+_NO_COMMAND = {
+    name: _SIGNALS[name][2] if not _SIGNALS[name][0] else (_SIGNALS[name][2],) * _SIGNALS[name][0][0]
+    for name in (
+        "saa_command_rad_s",
+        "envelope_centre_rad",
+        "envelope_q_dot_rad_s",
+        "envelope_radius_rad",
+        "envelope_a_rad",
+        "envelope_b_rad",
+        "envelope_ellipse",
+        "forward_in_envelope",
+        "nearest_point_rad",
+        "de_dt_hat_rad_s",
+    )
+}

@@ -20,8 +20,8 @@ from typing import Any
 
 from study.encounter.intruder import Behaviour
 from study.encounter.schema import Turbulence
-from study.world.autopilot import TurnMode
-from study.world.vehicle import FlightModel
+from study.world.flight.autopilot import TurnMode
+from study.world.flight.vehicle import FlightModel
 
 RATE_AUTOPILOT_MODELS = ("host_uav",)  # JSBSim models with the rate autopilot (the c172p holds lines only)
 WIND_OPTIONS = ("atmosphere.wind_north_m_s", "atmosphere.wind_east_m_s", "atmosphere.wind_down_m_s")
@@ -42,10 +42,18 @@ KINEMATIC = (
     Rule("autopilot.turn_mode", TurnMode.SKID, "needs a bank angle; the kinematic reference flies at zero roll"),
 )
 LINE_HOLD_INTRUDER = (
-    Rule("intruder.behaviour", Behaviour.STRAIGHT,
-         "needs a rate autopilot, which intruder aircraft {aircraft!r} lacks"),
-    *(Rule(name, 0.0, "needs an intruder with the rate autopilot, which follows its line in the air mass; intruder "
-                      "aircraft {aircraft!r} holds a ground line") for name in WIND_OPTIONS),
+    Rule(
+        "intruder.behaviour", Behaviour.STRAIGHT, "needs a rate autopilot, which intruder aircraft {aircraft!r} lacks"
+    ),
+    *(
+        Rule(
+            name,
+            0.0,
+            "needs an intruder with the rate autopilot, which follows its line in the air mass; intruder "
+            "aircraft {aircraft!r} holds a ground line",
+        )
+        for name in WIND_OPTIONS
+    ),
 )
 
 
@@ -56,8 +64,10 @@ def problem(dynamics: FlightModel, intruder_aircraft: str | None, options: Mappi
     if FlightModel(dynamics) is FlightModel.KINEMATIC:
         rules, fix = KINEMATIC, _TO_JSBSIM
     elif intruder_aircraft not in RATE_AUTOPILOT_MODELS:
-        rules, fix = LINE_HOLD_INTRUDER, ("or [intruder] aircraft / [encounter] intruder_aircraft one of "
-                                          f"{', '.join(RATE_AUTOPILOT_MODELS)}")
+        rules, fix = (
+            LINE_HOLD_INTRUDER,
+            (f"or [intruder] aircraft / [encounter] intruder_aircraft one of {', '.join(RATE_AUTOPILOT_MODELS)}"),
+        )
     else:
         return None
     for rule in rules:

@@ -13,7 +13,8 @@ Behaviours (``[intruder] behaviour`` of a scenario; ``docs/stress-options.md``):
 
 Trigger: every manoeuvre starts ``maneuver_start_s`` after the start of the encounter -- a host-independent trigger,
 so that every arm of a study (SAA on or off, any sensor) meets the same intruder. Before it, and for "straight" in
-wind, the intruder follows its initial line with ``study.world.guidance.PathFollower``, the law of its own line hold.
+wind, the intruder follows its initial line with ``study.world.flight.guidance.PathFollower``, the law of its own line
+hold.
 
 Frames: the guidance works on states in the air-mass frame (position minus wind * t, velocity minus wind, see
 ``air_mass_state``), so a steady wind carries the whole manoeuvre along, as it carries the host's planned path.
@@ -34,9 +35,9 @@ import numpy as np
 
 from saa_core.conventions import wrap_pi
 from study.checks import is_finite_real
-from study.world.guidance import PathFollower, StraightPath
-from study.world.state import AircraftState
-from study.world.vehicle import AircraftInit
+from study.world.flight.guidance import PathFollower, StraightPath
+from study.world.flight.state import AircraftState
+from study.world.flight.vehicle import AircraftInit
 
 
 class Behaviour(enum.StrEnum):
@@ -123,7 +124,8 @@ class IntruderGuidance:
         limit = maneuver.max_turn_rate_rad_s
         self.line = PathFollower(
             StraightPath(init.position_ned_m, init.heading_rad, init.flight_path_rad),
-            pitch_rate_limit_rad_s=limit, yaw_rate_limit_rad_s=limit,
+            pitch_rate_limit_rad_s=limit,
+            yaw_rate_limit_rad_s=limit,
         )
         self.started_s: float | None = None  # when the manoeuvre started (None: still on the line)
         self.start_course_rad: float | None = None  # "turning": the course when the turn started
@@ -155,8 +157,9 @@ class IntruderGuidance:
             rel = np.asarray(host.position_ned_m, float) - np.asarray(intruder.position_ned_m, float)
             aim = rel if m.pursuit_law is PursuitLaw.PURE else intercept_direction(rel, host.velocity_ned_m_s, speed)
             chi_d = math.atan2(aim[1], aim[0])
-            gamma_d = float(np.clip(math.atan2(-aim[2], math.hypot(aim[0], aim[1])),
-                                    -MAX_FLIGHT_PATH_RAD, MAX_FLIGHT_PATH_RAD))
+            gamma_d = float(
+                np.clip(math.atan2(-aim[2], math.hypot(aim[0], aim[1])), -MAX_FLIGHT_PATH_RAD, MAX_FLIGHT_PATH_RAD)
+            )
             pitch = FLIGHT_PATH_GAIN_1_S * (gamma_d - gamma)
             yaw = COURSE_GAIN_1_S * wrap_pi(chi_d - chi) * math.cos(intruder.pitch_rad)
         lim = m.max_turn_rate_rad_s

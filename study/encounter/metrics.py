@@ -87,8 +87,9 @@ def cylinder_violated(rel_position_m: np.ndarray, horizontal_m: float, vertical_
         # point of an interval lies within the interval's length of its start, horizontally and vertically; the
         # margin covers the rounding of the re-sampled points (~1e-12 m), many times over.
         margin_m = 1e-3
-        near = ((np.hypot(start[:, 0], start[:, 1]) - np.hypot(step[:, 0], step[:, 1]) < horizontal_m + margin_m)
-                & (np.abs(start[:, 2]) - np.abs(step[:, 2]) < vertical_m + margin_m))
+        near = (np.hypot(start[:, 0], start[:, 1]) - np.hypot(step[:, 0], step[:, 1]) < horizontal_m + margin_m) & (
+            np.abs(start[:, 2]) - np.abs(step[:, 2]) < vertical_m + margin_m
+        )
         start, step = start[near], step[near]
         p = (start[:, None, :] + frac[None, :, None] * step[:, None, :]).reshape(-1, 3)
         p = np.vstack([p, np.asarray(rel_position_m, dtype=float)[-1:]])
@@ -156,7 +157,7 @@ def planned_path_deviation_m(log: EncounterLog) -> np.ndarray:
     if np.any(log.wind_ned_m_s != 0.0):
         host = host - log.t_s[:, None] * log.wind_ned_m_s
     if log.path_waypoints_ned_m is not None:  # a waypoint host: distance from its polyline
-        from study.world.guidance import WaypointPath
+        from study.world.flight.guidance import WaypointPath
 
         route = WaypointPath(log.path_waypoints_ned_m)
         return np.array([route.cross_track_m(p) for p in host])
@@ -231,9 +232,12 @@ METRIC_NAMES: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Metrics
 # The study store's metric columns (name -> SQL type) and the encounter report's rows (name, label, kind), the
 # outcome first.
 METRIC_COLUMNS: dict[str, str] = {f.name: f.metadata["sql"] for f in dataclasses.fields(Metrics) if f.metadata["sql"]}
-REPORT_ROWS: tuple[tuple[str, str, str], ...] = tuple(sorted(
-    ((f.name, f.metadata["label"], f.metadata["kind"]) for f in dataclasses.fields(Metrics) if f.metadata["label"]),
-    key=lambda row: row[0] != "outcome"))
+REPORT_ROWS: tuple[tuple[str, str, str], ...] = tuple(
+    sorted(
+        ((f.name, f.metadata["label"], f.metadata["kind"]) for f in dataclasses.fields(Metrics) if f.metadata["label"]),
+        key=lambda row: row[0] != "outcome",
+    )
+)
 
 
 def compute_metrics(log: EncounterLog, rejoin_tolerance_m: float = 10.0) -> Metrics:

@@ -1,6 +1,7 @@
 """The paper's validation set-up as encounters: the kinematic reference scenario and its two reference geometries.
 
-The encounters are flown by ``study.encounter.engine`` like any other; ``study.world.kinematic`` is the flight model.
+The encounters are flown by ``study.encounter.engine`` like any other; ``study.world.flight.kinematic`` is the flight
+model.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import numpy as np
 
 from saa_core.params import SAAParams
 from study.encounter.scenario import build_scenario
-from study.world.vehicle import AircraftInit, FlightModel, wing_span_m
+from study.world.flight.vehicle import AircraftInit, FlightModel, wing_span_m
 
 # --- Reference scenario ---------------------------------------------------------------------------------------
 
@@ -28,12 +29,23 @@ def reference_scenario(
     camera (no noise, every in-view target detected out to ``max_detection_range_m``) at the SAA rate of
     ``params``."""
     params = SAAParams() if params is None else params
-    sensor = {"frame_rate_hz": params.saa_rate_hz, "pixel_noise_px": 0.0, "detection_p50_px": 0.0,
-              "detection_scale_px": 0.0, "max_detection_range_m": max_detection_range_m}
+    sensor = {
+        "frame_rate_hz": params.saa_rate_hz,
+        "pixel_noise_px": 0.0,
+        "detection_p50_px": 0.0,
+        "detection_scale_px": 0.0,
+        "max_detection_range_m": max_detection_range_m,
+    }
     return build_scenario(
-        "study.encounter.reference", name="kinematic reference", host=host, intruder=intruder, duration_s=duration_s,
+        "study.encounter.reference",
+        name="kinematic reference",
+        host=host,
+        intruder=intruder,
+        duration_s=duration_s,
         options={"saa": dataclasses.asdict(params), "sensor": sensor, "intruder": {"span_m": wing_span_m("kinematic")}},
-        dynamics=FlightModel.KINEMATIC, physics_rate_hz=100.0, seed=0,
+        dynamics=FlightModel.KINEMATIC,
+        physics_rate_hz=100.0,
+        seed=0,
     )
 
 

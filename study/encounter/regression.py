@@ -33,8 +33,13 @@ NEAR_IDEAL = "jsbsim-near-ideal-detector"
 CASES = tuple(
     (scenario, dynamics, turn_mode)
     for scenario in ("paper-1-head-on", "paper-2-crossing", "crossing-90-known-failure")
-    for dynamics, turn_mode in ((IDEAL, "skid"), ("kinematic", "skid"), ("jsbsim", "skid"), ("jsbsim", "bank"),
-                                (NEAR_IDEAL, "skid"))
+    for dynamics, turn_mode in (
+        (IDEAL, "skid"),
+        ("kinematic", "skid"),
+        ("jsbsim", "skid"),
+        ("jsbsim", "bank"),
+        (NEAR_IDEAL, "skid"),
+    )
 )
 
 
@@ -52,8 +57,9 @@ def measure(case: tuple[str, str, str]) -> Measured:
     name, dynamics, turn_mode = case
     scenario = load_scenario(name)
     if dynamics == IDEAL:  # no noise, every target in view detected (the pixel-size detector, not the profile's)
-        ideal = dataclasses.replace(scenario.sensor, pixel_noise_px=0.0, detection_p50_px=0.0, detection_scale_px=0.0,
-                                    profile="")
+        ideal = dataclasses.replace(
+            scenario.sensor, pixel_noise_px=0.0, detection_p50_px=0.0, detection_scale_px=0.0, profile=""
+        )
         scenario = dataclasses.replace(scenario, sensor=ideal)
         dynamics = "kinematic"
     elif dynamics == NEAR_IDEAL:
@@ -88,8 +94,9 @@ def compare(gold: dict, measured: Measured) -> list[tuple[str, object, object, s
 def format_rows(case: str, rows) -> str:
     lines = [f"{case}: moved from the reviewed gold values ({GOLD_PATH.name})"]
     lines += [f"  {k:18s} gold {w!s:>10s}  now {g!s:>10s}  allowed {a}" for k, w, g, a in rows]
-    lines.append("  (if the change is intended: python -m study.encounter.regression --update, review the diff, "
-                 "commit)")
+    lines.append(
+        "  (if the change is intended: python -m study.encounter.regression --update, review the diff, commit)"
+    )
     return "\n".join(lines)
 
 

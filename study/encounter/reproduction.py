@@ -38,8 +38,8 @@ from pathlib import Path
 from saa_core.params import SAAParams
 from study.encounter.engine import run_encounter
 from study.encounter.reference import REFERENCE_SPEED_M_S, crossing_reference, head_on_reference, reference_scenario
-from study.world.autopilot import TurnMode
-from study.world.vehicle import FlightModel
+from study.world.flight.autopilot import TurnMode
+from study.world.flight.vehicle import FlightModel
 
 PAPER = {"head-on": (268.0, 4.1, 9.7), "crossing": (284.0, 7.9, 13.7)}  # separation m, avoidance start, stop s
 SEPARATION_TOLERANCE = 0.15
@@ -48,8 +48,13 @@ TRIGGER_DELAY_S = 2.6  # first detection to trigger: r0 + k eps0 > r_th first at
 SHIPPED_HEAD_ON_RANGE_M = 1500.0  # study/scenarios/paper-1-head-on.toml
 SHIPPED_CROSSING_T_S = 80.0  # study/scenarios/paper-2-crossing.toml
 GAINS = {"per_update": (0.15, 0.2), "per_second": (0.015, 0.02)}
-CROSSINGS = {"150deg+40m": (150.0, 40.0), "160deg+40m": (160.0, 40.0), "170deg": (170.0, 0.0),
-             "160deg+20m": (160.0, 20.0), "165deg+40m": (165.0, 40.0)}
+CROSSINGS = {
+    "150deg+40m": (150.0, 40.0),
+    "160deg+40m": (160.0, 40.0),
+    "170deg": (170.0, 0.0),
+    "160deg+20m": (160.0, 20.0),
+    "165deg+40m": (165.0, 40.0),
+}
 
 
 @dataclass(frozen=True)
@@ -67,17 +72,25 @@ class Reading:
     def params(self) -> SAAParams:
         lam1, lam2 = GAINS[self.gains]
         return SAAParams(
-            after_end=self.after_end, hold_s=self.hold_s, return_waypoint_m=self.waypoint_m, lambda1_1_s=lam1,
-            lambda2_1_s=lam2, return_tolerance_rad=self.tolerance, alpha_s=self.alpha_s,
-            pitch_rate_limit_rad_s=self.rate_limit_rad_s, yaw_rate_limit_rad_s=self.rate_limit_rad_s,
+            after_end=self.after_end,
+            hold_s=self.hold_s,
+            return_waypoint_m=self.waypoint_m,
+            lambda1_1_s=lam1,
+            lambda2_1_s=lam2,
+            return_tolerance_rad=self.tolerance,
+            alpha_s=self.alpha_s,
+            pitch_rate_limit_rad_s=self.rate_limit_rad_s,
+            yaw_rate_limit_rad_s=self.rate_limit_rad_s,
         )
 
     @property
     def label(self) -> str:
         after = f"hold {self.hold_s:g} s" if self.after_end == "hold" else self.after_end
         detect = "in view" if math.isinf(self.detect_m) else f"{self.detect_m:g} m"
-        return (f"{after}, P^d {self.waypoint_m:g} m, gains {self.gains}, tol {self.tolerance:g}, detect {detect}, "
-                f"{self.crossing}, alpha {self.alpha_s:g} s, limit {self.rate_limit_rad_s:g} rad/s")
+        return (
+            f"{after}, P^d {self.waypoint_m:g} m, gains {self.gains}, tol {self.tolerance:g}, detect {detect}, "
+            f"{self.crossing}, alpha {self.alpha_s:g} s, limit {self.rate_limit_rad_s:g} rad/s"
+        )
 
 
 def closing_speed_m_s(crossing_deg: float, height_m: float, t_collision_s: float) -> float:
@@ -103,20 +116,30 @@ def encounter(reading: Reading, scenario: str, dynamics: str = "kinematic", head
     v = REFERENCE_SPEED_M_S
     if scenario == "head-on":
         if head_on_range_m is None:
-            head_on_range_m = (SHIPPED_HEAD_ON_RANGE_M if math.isinf(reading.detect_m)
-                               else reading.detect_m + 2 * v * (PAPER["head-on"][1] - TRIGGER_DELAY_S))
+            head_on_range_m = (
+                SHIPPED_HEAD_ON_RANGE_M
+                if math.isinf(reading.detect_m)
+                else reading.detect_m + 2 * v * (PAPER["head-on"][1] - TRIGGER_DELAY_S)
+            )
         host, intruder = head_on_reference(head_on_range_m)
         t_cpa = head_on_range_m / (2 * v)
     else:
         angle, height = CROSSINGS[reading.crossing]
-        t_cpa = (SHIPPED_CROSSING_T_S if math.isinf(reading.detect_m)
-                 else collision_time_s(angle, height, reading.detect_m, PAPER["crossing"][1]))
+        t_cpa = (
+            SHIPPED_CROSSING_T_S
+            if math.isinf(reading.detect_m)
+            else collision_time_s(angle, height, reading.detect_m, PAPER["crossing"][1])
+        )
         host, intruder = crossing_reference(t_cpa, math.radians(angle), -math.asin(height / (v * t_cpa)))
-    sc = reference_scenario(host, intruder, reading.params(), duration_s=t_cpa + 30.0,
-                            max_detection_range_m=reading.detect_m)
+    sc = reference_scenario(
+        host, intruder, reading.params(), duration_s=t_cpa + 30.0, max_detection_range_m=reading.detect_m
+    )
     if dynamics == "jsbsim":  # the 6-DOF host_uav, zero-roll (skid) turns
         sc = dataclasses.replace(
-            sc, dynamics=FlightModel.JSBSIM, physics_rate_hz=120.0, turn_mode=TurnMode.SKID,
+            sc,
+            dynamics=FlightModel.JSBSIM,
+            physics_rate_hz=120.0,
+            turn_mode=TurnMode.SKID,
             host=dataclasses.replace(sc.host, aircraft="host_uav"),
             intruder=dataclasses.replace(sc.intruder, aircraft="host_uav"),
         )
@@ -129,8 +152,12 @@ FIELDS = ("min_separation_m", "nmac", "avoid_start_s", "avoid_stop_s", "n_avoid_
 def fly(job) -> dict:
     reading, scenario, dynamics, head_on_range_m = job
     result = run_encounter(encounter(reading, scenario, dynamics, head_on_range_m))
-    row = {**dataclasses.asdict(reading), "scenario": scenario, "dynamics": dynamics,
-           "initial_range_m": head_on_range_m if head_on_range_m is not None else ""}
+    row = {
+        **dataclasses.asdict(reading),
+        "scenario": scenario,
+        "dynamics": dynamics,
+        "initial_range_m": head_on_range_m if head_on_range_m is not None else "",
+    }
     row |= {k: result.metrics[k] for k in FIELDS}
     return row
 
@@ -173,8 +200,17 @@ def write_csv(path: Path, rows: list[dict]) -> None:
 def read_csv(path: Path) -> list[dict]:
     with Path(path).open() as fh:
         rows = list(csv.DictReader(fh))
-    numeric = ("hold_s", "waypoint_m", "tolerance", "detect_m", "alpha_s", "rate_limit_rad_s", "min_separation_m",
-               "avoid_start_s", "avoid_stop_s")
+    numeric = (
+        "hold_s",
+        "waypoint_m",
+        "tolerance",
+        "detect_m",
+        "alpha_s",
+        "rate_limit_rad_s",
+        "min_separation_m",
+        "avoid_start_s",
+        "avoid_stop_s",
+    )
     for r in rows:
         for k in numeric:
             r[k] = float(r[k])
@@ -190,9 +226,12 @@ def reading_of(row: dict) -> Reading:
 
 def reproduces(row: dict) -> bool:
     sep, start, stop = PAPER[row["scenario"]]
-    return (abs(row["min_separation_m"] - sep) <= SEPARATION_TOLERANCE * sep
-            and abs(row["avoid_start_s"] - start) <= TIMING_TOLERANCE_S
-            and abs(row["avoid_stop_s"] - stop) <= TIMING_TOLERANCE_S and row["n_avoid_intervals"] == 1)
+    return (
+        abs(row["min_separation_m"] - sep) <= SEPARATION_TOLERANCE * sep
+        and abs(row["avoid_start_s"] - start) <= TIMING_TOLERANCE_S
+        and abs(row["avoid_stop_s"] - stop) <= TIMING_TOLERANCE_S
+        and row["n_avoid_intervals"] == 1
+    )
 
 
 def pairs(rows: list[dict]) -> list[tuple[Reading, dict, dict]]:
@@ -209,8 +248,10 @@ def pairs(rows: list[dict]) -> list[tuple[Reading, dict, dict]]:
 
 def _cell(row: dict) -> str:
     mark = "" if not row["nmac"] else " NMAC"
-    return (f"{row['min_separation_m']:.1f}{mark}, {row['avoid_start_s']:.1f}-{row['avoid_stop_s']:.1f} s, "
-            f"{row['n_avoid_intervals']}")
+    return (
+        f"{row['min_separation_m']:.1f}{mark}, {row['avoid_start_s']:.1f}-{row['avoid_stop_s']:.1f} s, "
+        f"{row['n_avoid_intervals']}"
+    )
 
 
 def table(rows: list[dict], only_passing: bool = False, limit: int | None = None) -> str:
@@ -230,21 +271,32 @@ def table(rows: list[dict], only_passing: bool = False, limit: int | None = None
 
 def summary(rows: list[dict]) -> str:
     """How many readings reproduce each scenario and both, by post-end behaviour."""
-    lines = ["| after the SAA ends | readings | head-on reproduced | crossing reproduced | both |",
-             "|---|---|---|---|---|"]
+    lines = [
+        "| after the SAA ends | readings | head-on reproduced | crossing reproduced | both |",
+        "|---|---|---|---|---|",
+    ]
     found = pairs(rows)
     keys = sorted({(r.after_end, r.hold_s) for r, _, _ in found})
     for after, hold in keys:
         sel = [(h, c) for r, h, c in found if (r.after_end, r.hold_s) == (after, hold)]
         name = f"hold {hold:g} s" if after == "hold" else after
-        lines.append(f"| {name} | {len(sel)} | {sum(reproduces(h) for h, _ in sel)} | "
-                     f"{sum(reproduces(c) for _, c in sel)} | {sum(reproduces(h) and reproduces(c) for h, c in sel)} |")
+        lines.append(
+            f"| {name} | {len(sel)} | {sum(reproduces(h) for h, _ in sel)} | "
+            f"{sum(reproduces(c) for _, c in sel)} | {sum(reproduces(h) and reproduces(c) for h, c in sel)} |"
+        )
     return "\n".join(lines)
 
 
 # The reading the shipped paper scenarios fly (docs/paper-comparison.md says why it is the most defensible).
-REFERENCE = Reading(after_end="hold", hold_s=20.0, waypoint_m=300.0, gains="per_second", tolerance=0.0,
-                    detect_m=900.0, crossing="165deg+40m")
+REFERENCE = Reading(
+    after_end="hold",
+    hold_s=20.0,
+    waypoint_m=300.0,
+    gains="per_second",
+    tolerance=0.0,
+    detect_m=900.0,
+    crossing="165deg+40m",
+)
 SHIPPED = Reading()
 RANGES_M = tuple(float(r) for r in range(600, 3001, 100))
 
@@ -265,8 +317,9 @@ def main(argv: list[str] | None = None) -> int:
     elif args.command == "jsbsim":  # the readings that reproduce both scenarios kinematically, in JSBSim skid
         finalists = [r for r, h, c in pairs(read_csv(args.paths[0])) if reproduces(h) and reproduces(c)]
         jobs = [(r, s, "jsbsim", None) for r in finalists for s in ("head-on", "crossing")]
-        jobs = [(dataclasses.replace(r, crossing="150deg+40m") if s == "head-on" else r, s, d, x)
-                for r, s, d, x in jobs]
+        jobs = [
+            (dataclasses.replace(r, crossing="150deg+40m") if s == "head-on" else r, s, d, x) for r, s, d, x in jobs
+        ]
         jobs = list(dict.fromkeys(jobs))
         write_csv(args.paths[1], run_jobs(jobs, args.workers))
     elif args.command == "ranges":

@@ -26,14 +26,21 @@ from study.encounter import flyable, schema
 from study.encounter.clock import FrameRateError, check_frame_rate
 from study.encounter.intruder import Behaviour, IntruderManeuver
 from study.encounter.schema import Logic, ScenarioError, Turbulence
-from study.world.aircraft_registry import UnknownAircraft, check_aircraft
-from study.world.autopilot import TurnMode
-from study.world.sensor import SensorParams
-from study.world.trim_envelope import TrimEnvelopeError, check_trimmable
-from study.world.vehicle import AircraftInit, FlightModel, wing_span_m
+from study.world.flight.aircraft_registry import UnknownAircraft, check_aircraft
+from study.world.flight.autopilot import TurnMode
+from study.world.flight.trim_envelope import TrimEnvelopeError, check_trimmable
+from study.world.flight.vehicle import AircraftInit, FlightModel, wing_span_m
+from study.world.sensing.sensor import SensorParams
 
-__all__ = ["Atmosphere", "Scenario", "ScenarioError", "build_scenario", "check_flyable", "load_scenario",
-           "scenario_from_mapping"]
+__all__ = [
+    "Atmosphere",
+    "Scenario",
+    "ScenarioError",
+    "build_scenario",
+    "check_flyable",
+    "load_scenario",
+    "scenario_from_mapping",
+]
 
 SCENARIO_DIR = Path(__file__).resolve().parents[1] / "scenarios"
 OPTION_GROUPS = ("saa", "sensor", "autopilot", "intruder", "atmosphere")
@@ -92,8 +99,12 @@ class Scenario:
 
     def __post_init__(self) -> None:
         # Choices are enums from here on, whoever built the record.
-        for name, kind in (("dynamics", FlightModel), ("intruder_behaviour", Behaviour), ("turn_mode", TurnMode),
-                           ("logic", Logic)):
+        for name, kind in (
+            ("dynamics", FlightModel),
+            ("intruder_behaviour", Behaviour),
+            ("turn_mode", TurnMode),
+            ("logic", Logic),
+        ):
             object.__setattr__(self, name, kind(getattr(self, name)))
         # One owner of the SAA rate: the camera's frame rate (one supervisor step per frame).
         if self.saa.saa_rate_hz != self.sensor.frame_rate_hz:
@@ -136,14 +147,31 @@ def build_scenario(
     pipeline, saa, sensor = _onboard_options(source, tables["saa"], tables["sensor"])
     autopilot = _read_table(source, "autopilot", tables["autopilot"], schema.AUTOPILOT)
     scenario = Scenario(
-        name=name, source=source, duration_s=float(duration_s), dynamics=dynamics, physics_rate_hz=physics_rate_hz,
-        seed=int(seed), origin_lat_deg=origin[0], origin_lon_deg=origin[1], origin_height_m=origin[2], host=host,
-        intruder=intruder, intruder_span_m=span_m, intruder_behaviour=behaviour,
-        saa_enabled=pipeline["enabled"], saa=saa, sensor=sensor, turn_mode=autopilot["turn_mode"],
-        airspeed_hold=autopilot["airspeed_hold"], rejoin_tolerance_m=rejoin_tolerance_m,
-        notes={"description": description}, intruder_maneuver=maneuver,
-        atmosphere=_atmosphere(source, tables["atmosphere"]), logic=pipeline["logic"],
-        roll_compensation=pipeline["roll_compensation"], range_oracle=pipeline["range_oracle"],
+        name=name,
+        source=source,
+        duration_s=float(duration_s),
+        dynamics=dynamics,
+        physics_rate_hz=physics_rate_hz,
+        seed=int(seed),
+        origin_lat_deg=origin[0],
+        origin_lon_deg=origin[1],
+        origin_height_m=origin[2],
+        host=host,
+        intruder=intruder,
+        intruder_span_m=span_m,
+        intruder_behaviour=behaviour,
+        saa_enabled=pipeline["enabled"],
+        saa=saa,
+        sensor=sensor,
+        turn_mode=autopilot["turn_mode"],
+        airspeed_hold=autopilot["airspeed_hold"],
+        rejoin_tolerance_m=rejoin_tolerance_m,
+        notes={"description": description},
+        intruder_maneuver=maneuver,
+        atmosphere=_atmosphere(source, tables["atmosphere"]),
+        logic=pipeline["logic"],
+        roll_compensation=pipeline["roll_compensation"],
+        range_oracle=pipeline["range_oracle"],
         host_waypoints_ned_m=schema.route(f"{source}: [host]", host.position_ned_m, host_waypoints_ned_m),
     )
     check_flyable(scenario)
@@ -154,7 +182,7 @@ def build_scenario(
 def check_clock_and_trim(scenario: Scenario) -> None:
     """Raise ``ScenarioError`` for a frame rate that does not divide the physics rate (``study.encounter.clock``)
     and, in JSBSim, for an aircraft started at an airspeed outside its trim envelope
-    (``study.world.trim_envelope``)."""
+    (``study.world.flight.trim_envelope``)."""
     src = scenario.source
     try:
         check_frame_rate(scenario.physics_rate_hz, scenario.sensor.frame_rate_hz, f"{src}: [sensor]")
@@ -239,10 +267,18 @@ def scenario_from_mapping(data: dict[str, Any], source: str = "<mapping>") -> Sc
     options = {group: data.get(group, {}) for group in OPTION_GROUPS}
     options["intruder"] = {k: v for k, v in intr_table.items() if k in schema.INTRUDER}
     return build_scenario(
-        source, name=head["name"] or Path(source).stem, host=host, intruder=intruder, duration_s=head["duration_s"],
-        options=options, dynamics=head["dynamics"], physics_rate_hz=head["physics_rate_hz"], seed=int(head["seed"]),
+        source,
+        name=head["name"] or Path(source).stem,
+        host=host,
+        intruder=intruder,
+        duration_s=head["duration_s"],
+        options=options,
+        dynamics=head["dynamics"],
+        physics_rate_hz=head["physics_rate_hz"],
+        seed=int(head["seed"]),
         origin=(origin["latitude_deg"], origin["longitude_deg"], origin["height_m"]),
-        description=str(sc.get("description", "")), host_waypoints_ned_m=host_table.get("waypoints_ned_m", ()),
+        description=str(sc.get("description", "")),
+        host_waypoints_ned_m=host_table.get("waypoints_ned_m", ()),
     )
 
 
@@ -252,8 +288,10 @@ def check_flyable(scenario: Scenario) -> None:
     or bank; an intruder without the rate autopilot flies straight in calm air only)."""
     wind = scenario.atmosphere.wind_ned_m_s
     options = {
-        "atmosphere.turbulence": scenario.atmosphere.turbulence, "autopilot.airspeed_hold": scenario.airspeed_hold,
-        "autopilot.turn_mode": scenario.turn_mode, "intruder.behaviour": scenario.intruder_behaviour,
+        "atmosphere.turbulence": scenario.atmosphere.turbulence,
+        "autopilot.airspeed_hold": scenario.airspeed_hold,
+        "autopilot.turn_mode": scenario.turn_mode,
+        "intruder.behaviour": scenario.intruder_behaviour,
         **dict(zip(flyable.WIND_OPTIONS, wind, strict=True)),
     }
     problem = flyable.problem(scenario.dynamics, scenario.intruder.aircraft, options)

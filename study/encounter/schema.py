@@ -23,9 +23,9 @@ from saa_core.params import AFTER_END, SAAParams
 from study.checks import is_real, real_in
 from study.encounter.intruder import Behaviour, PursuitLaw
 from study.errors import SAAStudyError
-from study.world.autopilot import TurnMode
-from study.world.sensor_params import PRESETS, SensorParams
-from study.world.vehicle import FlightModel
+from study.world.flight.autopilot import TurnMode
+from study.world.flight.vehicle import FlightModel
+from study.world.sensing.sensor_params import PRESETS, SensorParams
 
 
 class ScenarioError(SAAStudyError, ValueError):
@@ -133,7 +133,8 @@ class Param:
     @property
     def allowed(self) -> str:
         return {"bool": "true or false", "int": "an integer", "real": "a number", "text": "a string"}.get(
-            self.kind, "one of " + ", ".join(self.choices))
+            self.kind, "one of " + ", ".join(self.choices)
+        )
 
     def parse(self, where: str, name: str, value: Any) -> Any:
         ok = {
@@ -166,8 +167,10 @@ class Points:
 
     @property
     def allowed(self) -> str:
-        return (f"a list of [north_m, east_m, down_m] points, each in {self.coordinate.low:g} .. "
-                f"{self.coordinate.high:g}, down_m in {self.down.low:g} .. {self.down.high:g}")
+        return (
+            f"a list of [north_m, east_m, down_m] points, each in {self.coordinate.low:g} .. "
+            f"{self.coordinate.high:g}, down_m in {self.down.low:g} .. {self.down.high:g}"
+        )
 
     def parse(self, where: str, name: str, value: Any) -> tuple[tuple[float, float, float], ...]:
         if value is None:
@@ -178,8 +181,10 @@ class Points:
         for k, p in enumerate(value):
             if not (isinstance(p, list | tuple) and len(p) == 3):
                 raise ScenarioError(f"{where}: {name}[{k}] = {p!r}; allowed [north_m, east_m, down_m]")
-            point = tuple(self.coordinate.parse(where, f"{name}[{k}] {axis}", x)
-                          for axis, x in zip(("north_m", "east_m", "down_m"), p, strict=True))
+            point = tuple(
+                self.coordinate.parse(where, f"{name}[{k}] {axis}", x)
+                for axis, x in zip(("north_m", "east_m", "down_m"), p, strict=True)
+            )
             self.down.parse(where, f"{name}[{k}] down_m", point[2])
             points.append(point)
         return tuple(points)
@@ -218,7 +223,7 @@ AIRCRAFT = {
     "flight_path_deg": Number(-20.0, 20.0),
     "airspeed_m_s": Number(10.0, 80.0),
 }
-# The host's planned path (study.world.guidance.RouteFollower): the waypoints after its start, at an altitude it
+# The host's planned path (study.world.flight.guidance.RouteFollower): the waypoints after its start, at an altitude it
 # may start at; () is the straight line it starts on. Consecutive points (the start first) are checked by ``route``.
 HOST = {
     **AIRCRAFT,
@@ -251,8 +256,12 @@ PIPELINE = {
     "roll_compensation": Flag(False),  # de-rotate detections and own state into a level-wings frame
     "range_oracle": Flag(False),  # hand the SAA the true range instead of d_min (an upper bound of range knowledge)
 }
-SAA = {"enabled": Flag(True), **PIPELINE, **_param_fields(SAAParams),
-       "after_end": Param(SAAParams, "after_end", "choice", AFTER_END)}  # saa_core.readings
+SAA = {
+    "enabled": Flag(True),
+    **PIPELINE,
+    **_param_fields(SAAParams),
+    "after_end": Param(SAAParams, "after_end", "choice", AFTER_END),
+}  # saa_core.readings
 SENSOR = {
     **_param_fields(SensorParams),
     "hfov_deg": Param(SensorParams, "hfov_deg", "real"),
@@ -260,22 +269,39 @@ SENSOR = {
     "preset": Param(SensorParams, "preset", "choice", PRESETS),
 }
 TABLES = {
-    "scenario": SCENARIO, "origin": ORIGIN, "host": HOST, "intruder": {**AIRCRAFT, **INTRUDER}, "saa": SAA,
-    "sensor": SENSOR, "autopilot": AUTOPILOT, "atmosphere": ATMOSPHERE,
+    "scenario": SCENARIO,
+    "origin": ORIGIN,
+    "host": HOST,
+    "intruder": {**AIRCRAFT, **INTRUDER},
+    "saa": SAA,
+    "sensor": SENSOR,
+    "autopilot": AUTOPILOT,
+    "atmosphere": ATMOSPHERE,
 }
 # What a study arm may override (``group.field``): the options of a scenario, not where its aircraft start, not
 # the SAA switch (an arm's saa_enabled) and not saa_rate_hz, which follows sensor.frame_rate_hz.
-OPTION_GROUPS = {"saa": {k: v for k, v in SAA.items() if k not in ("enabled", "saa_rate_hz")}, "sensor": SENSOR,
-                 "autopilot": AUTOPILOT, "intruder": INTRUDER, "atmosphere": ATMOSPHERE}
-NOT_OVERRIDABLE = {"intruder.span_m": "the intruder's span is its aircraft model's",
-                   "saa.saa_rate_hz": "the SAA steps once per camera frame: set sensor.frame_rate_hz instead",
-                   "saa.enabled": "use the arm's saa_enabled"}
+OPTION_GROUPS = {
+    "saa": {k: v for k, v in SAA.items() if k not in ("enabled", "saa_rate_hz")},
+    "sensor": SENSOR,
+    "autopilot": AUTOPILOT,
+    "intruder": INTRUDER,
+    "atmosphere": ATMOSPHERE,
+}
+NOT_OVERRIDABLE = {
+    "intruder.span_m": "the intruder's span is its aircraft model's",
+    "saa.saa_rate_hz": "the SAA steps once per camera frame: set sensor.frame_rate_hz instead",
+    "saa.enabled": "use the arm's saa_enabled",
+}
 
 
 def option_names() -> list[str]:
     """Every ``group.field`` a study arm may override."""
-    return [f"{group}.{name}" for group, spec in OPTION_GROUPS.items() for name in spec if f"{group}.{name}"
-            not in NOT_OVERRIDABLE]
+    return [
+        f"{group}.{name}"
+        for group, spec in OPTION_GROUPS.items()
+        for name in spec
+        if f"{group}.{name}" not in NOT_OVERRIDABLE
+    ]
 
 
 def check_option(where: str, name: str, value: Any) -> Any:
@@ -313,8 +339,10 @@ def route(where: str, start_ned_m, value: Any) -> tuple[tuple[float, float, floa
     previous = tuple(start_ned_m)
     for k, point in enumerate(points):
         if math.dist(point, previous) < MIN_LEG_M:
-            raise ScenarioError(f"{where}: waypoints_ned_m[{k}] = {list(point)!r} is within {MIN_LEG_M:g} m of the "
-                                "point before it (the host start first); allowed distinct consecutive points")
+            raise ScenarioError(
+                f"{where}: waypoints_ned_m[{k}] = {list(point)!r} is within {MIN_LEG_M:g} m of the "
+                "point before it (the host start first); allowed distinct consecutive points"
+            )
         previous = point
     return points
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from study.encounter.engine import run_encounter
 from study.encounter.scenario import Scenario
-from study.world.vehicle import AircraftInit
+from study.world.flight.vehicle import AircraftInit
 
 
 @dataclass(frozen=True)
@@ -71,9 +71,12 @@ def compare(base: Scenario, n: int, seed: int, progress=lambda message, pair: No
             sep[pipeline] = float(result.metrics["min_separation_m"])
             nmac[pipeline] = bool(result.metrics["nmac"])
         pairs.append(Pair(run_seed, det, sep, nmac, cpu))
-        progress(f"{i + 1}/{n}: detection {det['statistical']:.0f} / {det['image']:.0f} m, "
-                 f"separation {sep['statistical']:.0f} / {sep['image']:.0f} m, "
-                 f"NMAC {nmac['statistical']} / {nmac['image']}", pairs[-1])
+        progress(
+            f"{i + 1}/{n}: detection {det['statistical']:.0f} / {det['image']:.0f} m, "
+            f"separation {sep['statistical']:.0f} / {sep['image']:.0f} m, "
+            f"NMAC {nmac['statistical']} / {nmac['image']}",
+            pairs[-1],
+        )
     return pairs
 
 

@@ -20,7 +20,7 @@ from study.airspace.pairing import Encounter
 from study.airspace.uncor import Track
 from study.errors import SAAStudyError
 from study.units import FPM_M_S, FT_M, KT_M_S
-from study.world.geodesy import GeodeticOrigin, LocalFrame
+from study.world.flight.geodesy import GeodeticOrigin, LocalFrame
 
 TRACK_COLUMNS = ("encounter_id", "time_s", "north_m", "east_m", "altitude_m")
 OPTIONAL_TRACK_COLUMNS = ("airspeed_m_s", "heading_rad", "vertical_rate_m_s", "turn_rate_rad_s")
@@ -52,17 +52,19 @@ def _write_table(df: pd.DataFrame, path: Path) -> None:
 
 
 def track_frame(track: Track, encounter_id: int = 0) -> pd.DataFrame:
-    return pd.DataFrame({
-        "encounter_id": encounter_id,
-        "time_s": track.t_s,
-        "north_m": track.position_ned_m[:, 0],
-        "east_m": track.position_ned_m[:, 1],
-        "altitude_m": -track.position_ned_m[:, 2],
-        "airspeed_m_s": track.airspeed_m_s,
-        "heading_rad": track.heading_rad,
-        "vertical_rate_m_s": track.vertical_rate_m_s,
-        "turn_rate_rad_s": track.turn_rate_rad_s,
-    })
+    return pd.DataFrame(
+        {
+            "encounter_id": encounter_id,
+            "time_s": track.t_s,
+            "north_m": track.position_ned_m[:, 0],
+            "east_m": track.position_ned_m[:, 1],
+            "altitude_m": -track.position_ned_m[:, 2],
+            "airspeed_m_s": track.airspeed_m_s,
+            "heading_rad": track.heading_rad,
+            "vertical_rate_m_s": track.vertical_rate_m_s,
+            "turn_rate_rad_s": track.turn_rate_rad_s,
+        }
+    )
 
 
 def write_encounters(encounters: list[Encounter], path: str | Path, ids: list[int] | None = None) -> Path:
@@ -103,7 +105,8 @@ def _track_from(path: Path, g: pd.DataFrame) -> Track:
 
     heading = col("heading_rad", np.arctan2(step[:, 1], step[:, 0]))
     return Track(
-        t_s=t, position_ned_m=pos,
+        t_s=t,
+        position_ned_m=pos,
         airspeed_m_s=col("airspeed_m_s", np.linalg.norm(step, axis=1)),
         heading_rad=heading,
         vertical_rate_m_s=col("vertical_rate_m_s", -step[:, 2]),
@@ -159,21 +162,31 @@ def read_mitll_trajectory(path: str | Path, origin: GeodeticOrigin | None = None
             raise TrackFileError(f"{path}: column {found}: every value must be a finite number")
     ids = df[lower["id"]] if "id" in lower else pd.Series(0, index=df.index)
     if origin is None:
-        origin = GeodeticOrigin(lat_rad=math.radians(float(df[cols["lat_deg"]].iloc[0])),
-                                lon_rad=math.radians(float(df[cols["lon_deg"]].iloc[0])), height_m=0.0)
+        origin = GeodeticOrigin(
+            lat_rad=math.radians(float(df[cols["lat_deg"]].iloc[0])),
+            lon_rad=math.radians(float(df[cols["lon_deg"]].iloc[0])),
+            height_m=0.0,
+        )
     frame = LocalFrame(origin)
     tracks = {}
     for key, g in df.groupby(ids):
         g = g.sort_values(cols["time_s"])
-        ne = np.array([frame.ned_from_geodetic(math.radians(la), math.radians(lo), origin.height_m)[:2]
-                       for la, lo in zip(g[cols["lat_deg"]], g[cols["lon_deg"]], strict=True)])
-        table = pd.DataFrame({
-            "time_s": g[cols["time_s"]].to_numpy(float),
-            "north_m": ne[:, 0], "east_m": ne[:, 1],
-            "altitude_m": g[cols["altitude_ft"]].to_numpy(float) * FT_M,
-            "airspeed_m_s": g[cols["speed_kt"]].to_numpy(float) * KT_M_S,
-            "vertical_rate_m_s": g[cols["vertical_rate_fpm"]].to_numpy(float) * FPM_M_S,
-        })
+        ne = np.array(
+            [
+                frame.ned_from_geodetic(math.radians(la), math.radians(lo), origin.height_m)[:2]
+                for la, lo in zip(g[cols["lat_deg"]], g[cols["lon_deg"]], strict=True)
+            ]
+        )
+        table = pd.DataFrame(
+            {
+                "time_s": g[cols["time_s"]].to_numpy(float),
+                "north_m": ne[:, 0],
+                "east_m": ne[:, 1],
+                "altitude_m": g[cols["altitude_ft"]].to_numpy(float) * FT_M,
+                "airspeed_m_s": g[cols["speed_kt"]].to_numpy(float) * KT_M_S,
+                "vertical_rate_m_s": g[cols["vertical_rate_fpm"]].to_numpy(float) * FPM_M_S,
+            }
+        )
         if "heading_deg" in lower:
             table["heading_rad"] = np.radians(g[lower["heading_deg"]].to_numpy(float))
         tracks[int(key)] = _track_from(path, table)

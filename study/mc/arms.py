@@ -41,8 +41,13 @@ PARAMETERS = (*schema.option_names(), *STUDY_ONLY)
 PIPELINE_KEYS = tuple(schema.PIPELINE)
 
 # Short names accepted in study files for the SAAParams fields (the paper's symbols).
-ALIASES = {"saa.lambda1": "saa.lambda1_1_s", "saa.lambda2": "saa.lambda2_1_s",
-           "sensor.max_range_m": "sensor.max_detection_range_m"}
+ALIASES = {
+    "saa.lambda1": "saa.lambda1_1_s",
+    "saa.lambda2": "saa.lambda2_1_s",
+    "sensor.max_range_m": "sensor.max_detection_range_m",
+}
+
+
 def _flatten(prefix: str, table: dict[str, Any]) -> dict[str, Any]:
     """``{"saa": {"r0_rad": 1}}`` and ``{"saa.r0_rad": 1}`` both become ``{"saa.r0_rad": 1}``."""
     out: dict[str, Any] = {}
@@ -72,7 +77,7 @@ def _check_overrides(where: str, overrides: dict[str, Any]) -> dict[str, Any]:
 def _check_saa_combination(where: str, overrides: dict[str, Any]) -> None:
     """Cross-field rules (e.g. r_th_rad >= r0_rad) are SAAParams' and SensorParams' own; build both to apply them."""
     from saa_core.params import SAAParams
-    from study.world.sensor_params import SensorParams
+    from study.world.sensing.sensor_params import SensorParams
 
     groups = split_overrides(overrides)
     saa = {k: v for k, v in groups["saa"].items() if k not in PIPELINE_KEYS}
@@ -124,8 +129,9 @@ def _sample_arms(where: str, params: dict[str, Any], n_arms: int, seed: int) -> 
     rng = np.random.default_rng(np.random.SeedSequence(entropy=seed, spawn_key=(_SWEEP_SEED_KEY,)))
     arms = []
     for k in range(n_arms):
-        overrides = {name: check_override(f"{where} {name} (draw {k})", name, law.sample(rng))
-                     for name, law in laws.items()}
+        overrides = {
+            name: check_override(f"{where} {name} (draw {k})", name, law.sample(rng)) for name, law in laws.items()
+        }
         label = " ".join(f"{_short(n)}={_fmt(v)}" for n, v in overrides.items())
         arms.append((f"sample{k:03d} {label}", overrides))
     return arms
@@ -147,8 +153,15 @@ def parse_arms(source: str, data: dict[str, Any], study_seed: int) -> list[dict[
             raise ValueError(f"{source}: arm name {name!r} is used twice")
         seen.add(name)
         _check_saa_combination(f"{source}: arm {name!r}", {**base, **overrides})
-        arms.append({"arm_id": len(arms), "name": name, "saa_enabled": extra.get("saa_enabled", True),
-                     "overrides": {**base, **overrides}, **extra.get("axis", {})})
+        arms.append(
+            {
+                "arm_id": len(arms),
+                "name": name,
+                "saa_enabled": extra.get("saa_enabled", True),
+                "overrides": {**base, **overrides},
+                **extra.get("axis", {}),
+            }
+        )
     return arms
 
 
@@ -208,15 +221,15 @@ def _sweep_arms(source: str, sweep: Any, study_seed: int) -> list[tuple[str, dic
     mode = sweep.get("mode", "grid")
     if mode == "grid":
         if "n_arms" in sweep:
-            raise ValueError(f"{where} n_arms: only for mode = \"sample\"")
+            raise ValueError(f'{where} n_arms: only for mode = "sample"')
         arms = _grid_arms(f"{where} parameters", params)
     elif mode == "sample":
         n_arms = sweep.get("n_arms")
         if isinstance(n_arms, bool) or not isinstance(n_arms, int) or not 1 <= n_arms <= 10_000:
-            raise ValueError(f"{where} n_arms: mode = \"sample\" needs an integer 1 .. 10000, got {n_arms!r}")
+            raise ValueError(f'{where} n_arms: mode = "sample" needs an integer 1 .. 10000, got {n_arms!r}')
         arms = _sample_arms(f"{where} parameters", params, n_arms, study_seed)
     else:
-        raise ValueError(f"{where} mode = {mode!r}; allowed \"grid\", \"sample\"")
+        raise ValueError(f'{where} mode = {mode!r}; allowed "grid", "sample"')
     return [(name, overrides, {}) for name, overrides in arms]
 
 

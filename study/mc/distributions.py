@@ -44,8 +44,10 @@ class Distribution:
                 x = float(rng.normal(p["mean"], p["std"]))
                 if p["low"] <= x <= p["high"]:
                     return x
-            raise DistributionError(f"normal({p['mean']}, {p['std']}) truncated to [{p['low']}, {p['high']}] "
-                                    f"gave no value in {_MAX_REDRAWS} draws")
+            raise DistributionError(
+                f"normal({p['mean']}, {p['std']}) truncated to [{p['low']}, {p['high']}] "
+                f"gave no value in {_MAX_REDRAWS} draws"
+            )
         if self.kind == "choice":
             k = int(rng.choice(len(p["values"]), p=p["weights"]))
             return p["values"][k]
@@ -83,8 +85,9 @@ def parse_distribution(where: str, spec: Any) -> Distribution:
     """Parse one field of a study file; ``where`` is ``"file.toml: table.field"`` for the error messages."""
     if isinstance(spec, dict):
         if "dist" not in spec:
-            raise DistributionError(f"{where}: a table here needs a 'dist' key (uniform, normal, choice, ...), "
-                                    f"got keys {sorted(spec)}")
+            raise DistributionError(
+                f"{where}: a table here needs a 'dist' key (uniform, normal, choice, ...), got keys {sorted(spec)}"
+            )
         kind = spec["dist"]
         if not isinstance(kind, str):
             raise DistributionError(f"{where}: dist must be a name (uniform, normal, choice, ...), got {kind!r}")
@@ -99,8 +102,9 @@ def parse_distribution(where: str, spec: Any) -> Distribution:
             raise DistributionError(f"{where}: unknown dist {kind!r}; allowed {sorted(allowed)}")
         extra = set(spec) - allowed[kind] - {"dist"}
         if extra:
-            raise DistributionError(f"{where}: unknown keys {sorted(extra)} for dist {kind!r}; "
-                                    f"allowed {sorted(allowed[kind])}")
+            raise DistributionError(
+                f"{where}: unknown keys {sorted(extra)} for dist {kind!r}; allowed {sorted(allowed[kind])}"
+            )
         if kind == "constant":
             if "value" not in spec:
                 raise DistributionError(f"{where}: dist 'constant' needs 'value'")
@@ -139,7 +143,7 @@ def parse_distribution(where: str, spec: Any) -> Distribution:
             raise DistributionError(f"{where}: 'weights' must be >= 0 with a positive sum, got {weights}")
         return Distribution("choice", {"values": list(values), "weights": (w / w.sum()).tolist()})
     if isinstance(spec, list):
-        raise DistributionError(f"{where}: a list is not a distribution; write {{dist = \"choice\", values = [...]}}")
+        raise DistributionError(f'{where}: a list is not a distribution; write {{dist = "choice", values = [...]}}')
     if is_real(spec) and not math.isfinite(float(spec)):
         raise DistributionError(f"{where}: must be finite, got {spec!r}")
     return Distribution("constant", {"value": spec})

@@ -56,8 +56,8 @@ from study.encounter.track_file import read_encounters, write_encounters
 from study.errors import SAAStudyError
 from study.mc.stats import BOOTSTRAP_REPLICATES, effective_sample_size, weighted_paired_summary
 from study.outputs import atomic_path, check_output
-from study.world.track_follower import ENVELOPE_MARGIN_M_S, GA_ENVELOPES, TimedTrack, select_model
-from study.world.vehicle import AircraftInit
+from study.world.flight.track_follower import ENVELOPE_MARGIN_M_S, GA_ENVELOPES, TimedTrack, select_model
+from study.world.flight.vehicle import AircraftInit
 
 INTRUDER_SPAN_M = {"J3Cub": 10.7, "c172p": 11.0, "c182": 11.0, "t6texan2": 10.2}  # published wing spans
 ARM_FIELDS = ("turn_mode", "roll_compensation", "logic", "profile", "max_detection_range_m")
@@ -105,19 +105,21 @@ def load_study(path: str | Path) -> EncounterStudy:
     enc, host = doc.get("encounters", {}), doc.get("host", {})
     source = enc.get("source", "mitll-uncor")
     if source not in ("mitll-uncor", "table"):
-        raise EncounterStudyError(f"{path}: [encounters] source = {source!r}; allowed \"mitll-uncor\", \"table\"")
+        raise EncounterStudyError(f'{path}: [encounters] source = {source!r}; allowed "mitll-uncor", "table"')
     n = enc.get("n", 100)
     if not isinstance(n, int) or not 1 <= n <= 10**6:
         raise EncounterStudyError(f"{path}: [encounters] n = {n!r}; allowed an integer 1-1000000")
     base = load_scenario(host.get("scenario", "paper-1-head-on"))
-    design = PairingDesign(host_speed_m_s=float(host.get("airspeed_m_s", 20.0)),
-                           host_altitude_m=float(host.get("altitude_m", 300.0)))
+    design = PairingDesign(
+        host_speed_m_s=float(host.get("airspeed_m_s", 20.0)), host_altitude_m=float(host.get("altitude_m", 300.0))
+    )
     arms = []
     for a in doc.get("arm", []):
         bad = [k for k in a.get("overrides", {}) if k not in ARM_FIELDS]
         if bad:
-            raise EncounterStudyError(f"{path}: [[arm]] {a.get('name')!r}: override {bad[0]!r}; allowed "
-                                      f"{', '.join(ARM_FIELDS)}")
+            raise EncounterStudyError(
+                f"{path}: [[arm]] {a.get('name')!r}: override {bad[0]!r}; allowed {', '.join(ARM_FIELDS)}"
+            )
         arm = Arm(str(a["name"]), bool(a.get("saa", True)), tuple(sorted(a.get("overrides", {}).items())))
         try:
             arm.apply(base)  # before the first flight: a bad value (e.g. an unknown sensor profile) fails here
@@ -127,9 +129,18 @@ def load_study(path: str | Path) -> EncounterStudy:
     if not arms or arms[0].saa:
         raise EncounterStudyError(f"{path}: the first [[arm]] must be the unequipped one (saa = false)")
     table = path.parent / enc["table"] if source == "table" else None
-    return EncounterStudy(path, base, tuple(arms), source, str(enc.get("model", "fwse")),
-                          Conditioning(airspace_class=enc.get("airspace_class")), n, int(enc.get("seed", 1)),
-                          design, table)
+    return EncounterStudy(
+        path,
+        base,
+        tuple(arms),
+        source,
+        str(enc.get("model", "fwse")),
+        Conditioning(airspace_class=enc.get("airspace_class")),
+        n,
+        int(enc.get("seed", 1)),
+        design,
+        table,
+    )
 
 
 def encounters_of(study: EncounterStudy, n: int | None = None) -> list[Encounter]:
@@ -148,12 +159,23 @@ def encounter_scenario(base: Scenario, enc: Encounter, index: int) -> tuple[Scen
     model = select_model(float(enc.intruder.airspeed_m_s.min()), float(enc.intruder.airspeed_m_s.max()))
     lo, hi = GA_ENVELOPES[model]
     start = track.initial_condition(model)
-    intruder = AircraftInit(model, start.position_ned_m, start.heading_rad, 0.0,
-                            float(np.clip(start.airspeed_m_s, lo + ENVELOPE_MARGIN_M_S, hi - ENVELOPE_MARGIN_M_S)))
+    intruder = AircraftInit(
+        model,
+        start.position_ned_m,
+        start.heading_rad,
+        0.0,
+        float(np.clip(start.airspeed_m_s, lo + ENVELOPE_MARGIN_M_S, hi - ENVELOPE_MARGIN_M_S)),
+    )
     host = AircraftInit(base.host.aircraft, (0.0, 0.0, -enc.host_altitude_m), 0.0, 0.0, enc.host_speed_m_s)
     scenario = dataclasses.replace(
-        base, name=f"mitll-{index}", host=host, intruder=intruder, intruder_behaviour="straight",
-        intruder_span_m=INTRUDER_SPAN_M[model], duration_s=float(track.t_s[-1]), seed=base.seed + index,
+        base,
+        name=f"mitll-{index}",
+        host=host,
+        intruder=intruder,
+        intruder_behaviour="straight",
+        intruder_span_m=INTRUDER_SPAN_M[model],
+        duration_s=float(track.t_s[-1]),
+        seed=base.seed + index,
     )
     return scenario, track
 
@@ -164,17 +186,30 @@ def fly(study: EncounterStudy, encounters: list[Encounter], out: Path | None = N
     for i, enc in enumerate(encounters):
         scenario, track = encounter_scenario(study.base, enc, i)
         for arm in study.arms:
-            row = {"encounter": i, "arm": arm.name, "intruder_model": scenario.intruder.aircraft,
-                   **{k: getattr(enc, k) for k in ("tca_s", "hmd_m", "vmd_m", "relative_heading_rad", "weight",
-                                                    "flux_weight_m_s")}}
+            row = {
+                "encounter": i,
+                "arm": arm.name,
+                "intruder_model": scenario.intruder.aircraft,
+                **{
+                    k: getattr(enc, k)
+                    for k in ("tca_s", "hmd_m", "vmd_m", "relative_heading_rad", "weight", "flux_weight_m_s")
+                },
+            }
             try:
                 res = run_encounter(arm.apply(scenario), intruder_track=track)
                 m = res.metrics
-                row.update(outcome=str(m.outcome), failed=res.failure is not None, nmac=bool(m.nmac),
-                           lowc=bool(m.lowc), min_separation_m=m.min_separation_m,
-                           horizontal_sep_m=m.horizontal_sep_m, vertical_sep_m=m.vertical_sep_m,
-                           in_view=bool(np.any(np.isfinite(res.log.detection_px[:, 0]))),
-                           maneuvered=bool(m.maneuvered), wall_s=res.wall_time_s)
+                row.update(
+                    outcome=str(m.outcome),
+                    failed=res.failure is not None,
+                    nmac=bool(m.nmac),
+                    lowc=bool(m.lowc),
+                    min_separation_m=m.min_separation_m,
+                    horizontal_sep_m=m.horizontal_sep_m,
+                    vertical_sep_m=m.vertical_sep_m,
+                    in_view=bool(np.any(np.isfinite(res.log.detection_px[:, 0]))),
+                    maneuvered=bool(m.maneuvered),
+                    wall_s=res.wall_time_s,
+                )
             except SAAStudyError as exc:
                 row.update(outcome="error", failed=True, error=str(exc)[:200])
             rows.append(row)
@@ -198,16 +233,28 @@ def summarise(results: pd.DataFrame, seed: int = 0, replicates: int = BOOTSTRAP_
     piv = {k: ok.pivot(index="encounter", columns="arm", values=k).loc[encs, arms] for k in ("nmac", "lowc", "in_view")}
     first = ok[ok["arm"] == arms[0]].set_index("encounter").loc[encs]
     w = (first["weight"] * first["flux_weight_m_s"]).to_numpy(float)
-    stats = weighted_paired_summary({k: piv[k].astype(float).to_numpy() for k in ("nmac", "lowc")}, w, seed,
-                                    replicates)
+    stats = weighted_paired_summary({k: piv[k].astype(float).to_numpy() for k in ("nmac", "lowc")}, w, seed, replicates)
     out = []
     for a, arm in enumerate(arms):
-        row = {"arm": arm, "n": int(encs.size), "failed": int(results.loc[(results["arm"] == arm), "failed"].sum()),
-               "ess": effective_sample_size(w)}
+        row = {
+            "arm": arm,
+            "n": int(encs.size),
+            "failed": int(results.loc[(results["arm"] == arm), "failed"].sum()),
+            "ess": effective_sample_size(w),
+        }
         for k in ("nmac", "lowc"):
             s = stats[k][a]
-            row.update({f"p_{k}": s["rate"], f"p_{k}_lo": s["lo"], f"p_{k}_hi": s["hi"], f"count_{k}": s["count"],
-                        f"rr_{k}": s["ratio"], f"rr_{k}_lo": s["ratio_lo"], f"rr_{k}_hi": s["ratio_hi"]})
+            row.update(
+                {
+                    f"p_{k}": s["rate"],
+                    f"p_{k}_lo": s["lo"],
+                    f"p_{k}_hi": s["hi"],
+                    f"count_{k}": s["count"],
+                    f"rr_{k}": s["ratio"],
+                    f"rr_{k}_lo": s["ratio_lo"],
+                    f"rr_{k}_hi": s["ratio_hi"],
+                }
+            )
         row["never_in_view"] = float(1.0 - piv["in_view"][arm].astype(float).mean())
         out.append(row)
     return pd.DataFrame(out)

@@ -45,8 +45,15 @@ ARM_FIELDS = ("name", "saa", "overrides")
 BASE_OPTION_TABLES = ("saa", "sensor", "autopilot", "atmosphere")  # of the base scenario; its intruder is the track
 REFUSED_GROUPS = {"intruder": "the intruder flies its encounter track"}
 WIND = ("atmosphere.wind_north_m_s", "atmosphere.wind_east_m_s", "atmosphere.wind_down_m_s")
-TRACK_KEYS = ("t_s", "position_ned_m", "airspeed_m_s", "heading_rad", "vertical_rate_m_s", "turn_rate_rad_s",
-              "acceleration_m_s2")
+TRACK_KEYS = (
+    "t_s",
+    "position_ned_m",
+    "airspeed_m_s",
+    "heading_rad",
+    "vertical_rate_m_s",
+    "turn_rate_rad_s",
+    "acceleration_m_s2",
+)
 FLIGHT_SEED_KEY = 1
 
 
@@ -103,9 +110,13 @@ class EncounterStudy:
         from study.airspace.pairing import PairingDesign, pair
         from study.airspace.uncor import Conditioning
 
-        design = PairingDesign(host_speed_m_s=self.host_speed_m_s, host_altitude_m=self.host_altitude_m,
-                               tca_s=self.tca_s, after_tca_s=self.after_tca_s,
-                               conditioning=Conditioning(airspace_class=self.airspace_class))
+        design = PairingDesign(
+            host_speed_m_s=self.host_speed_m_s,
+            host_altitude_m=self.host_altitude_m,
+            tca_s=self.tca_s,
+            after_tca_s=self.after_tca_s,
+            conditioning=Conditioning(airspace_class=self.airspace_class),
+        )
         ss = np.random.SeedSequence(entropy=self.seed, spawn_key=(index,))
         enc = pair(_model(self.model), design, np.random.default_rng(ss))
         return encounter_record(self, enc, index)
@@ -125,33 +136,51 @@ def flight_seed(study_seed: int, index: int) -> int:
 
 def encounter_record(study: EncounterStudy, enc, index: int, seed_key: int | None = None) -> dict[str, Any]:
     """The record of one designed encounter (``study.airspace.pairing.Encounter``): the host on the design's line,
-    the intruder started on its track with the GA model of its speed class (``study.world.track_follower``).
+    the intruder started on its track with the GA model of its speed class (``study.world.flight.track_follower``).
     ``seed_key``: the index the flight seed is drawn for (default ``index``; a table's ``encounter_id``)."""
-    from study.world.track_follower import ENVELOPE_MARGIN_M_S, GA_ENVELOPES, TimedTrack, select_model
-    from study.world.vehicle import AircraftInit
+    from study.world.flight.track_follower import ENVELOPE_MARGIN_M_S, GA_ENVELOPES, TimedTrack, select_model
+    from study.world.flight.vehicle import AircraftInit
 
     tr = enc.intruder
     model = select_model(float(tr.airspeed_m_s.min()), float(tr.airspeed_m_s.max()))
     lo, hi = GA_ENVELOPES[model]
     start = TimedTrack(tr.t_s, tr.position_ned_m).initial_condition(model)
-    intruder = AircraftInit(model, start.position_ned_m, start.heading_rad, 0.0,
-                            float(np.clip(start.airspeed_m_s, lo + ENVELOPE_MARGIN_M_S, hi - ENVELOPE_MARGIN_M_S)))
-    host = AircraftInit(study.host_aircraft, (0.0, 0.0, -float(enc.host_altitude_m)), 0.0, 0.0,
-                        float(enc.host_speed_m_s))
+    intruder = AircraftInit(
+        model,
+        start.position_ned_m,
+        start.heading_rad,
+        0.0,
+        float(np.clip(start.airspeed_m_s, lo + ENVELOPE_MARGIN_M_S, hi - ENVELOPE_MARGIN_M_S)),
+    )
+    host = AircraftInit(
+        study.host_aircraft, (0.0, 0.0, -float(enc.host_altitude_m)), 0.0, 0.0, float(enc.host_speed_m_s)
+    )
     geometry = {
-        "tca_s": float(enc.tca_s), "hmd_m": float(enc.hmd_m), "vmd_m": float(enc.vmd_m),
-        "relative_heading_rad": float(enc.relative_heading_rad), "weight": float(enc.weight),
-        "flux_weight_m_s": float(enc.flux_weight_m_s), "host_speed_m_s": float(enc.host_speed_m_s),
-        "host_altitude_m": float(enc.host_altitude_m), "intruder_aircraft": model,
+        "tca_s": float(enc.tca_s),
+        "hmd_m": float(enc.hmd_m),
+        "vmd_m": float(enc.vmd_m),
+        "relative_heading_rad": float(enc.relative_heading_rad),
+        "weight": float(enc.weight),
+        "flux_weight_m_s": float(enc.flux_weight_m_s),
+        "host_speed_m_s": float(enc.host_speed_m_s),
+        "host_altitude_m": float(enc.host_altitude_m),
+        "intruder_aircraft": model,
         # the names the sampled studies' reports read
-        "time_to_cpa_s": float(enc.tca_s), "miss_horizontal_m": float(enc.hmd_m),
-        "miss_vertical_m": float(enc.vmd_m), "host_airspeed_m_s": float(enc.host_speed_m_s),
+        "time_to_cpa_s": float(enc.tca_s),
+        "miss_horizontal_m": float(enc.hmd_m),
+        "miss_vertical_m": float(enc.vmd_m),
+        "host_airspeed_m_s": float(enc.host_speed_m_s),
     }
     return {
-        "encounter_index": int(index), "threatening": True,
+        "encounter_index": int(index),
+        "threatening": True,
         "flight_seed": flight_seed(study.seed, index if seed_key is None else seed_key),
-        "duration_s": float(tr.t_s[-1]), "flight": dict(study.flight), "geometry": geometry,
-        "host": host.to_record(), "intruder": intruder.to_record(), "intruder_span_m": INTRUDER_SPAN_M[model],
+        "duration_s": float(tr.t_s[-1]),
+        "flight": dict(study.flight),
+        "geometry": geometry,
+        "host": host.to_record(),
+        "intruder": intruder.to_record(),
+        "intruder_span_m": INTRUDER_SPAN_M[model],
         "track": track_record(tr),
     }
 
@@ -185,10 +214,17 @@ def encounter_of(record: dict[str, Any]):
     from study.airspace.pairing import Encounter
 
     g = record["geometry"]
-    return Encounter(tca_s=g["tca_s"], hmd_m=g["hmd_m"], vmd_m=g["vmd_m"],
-                     relative_heading_rad=g["relative_heading_rad"], weight=g["weight"],
-                     flux_weight_m_s=g["flux_weight_m_s"], host_speed_m_s=g["host_speed_m_s"],
-                     host_altitude_m=g["host_altitude_m"], intruder=track_of(record))
+    return Encounter(
+        tca_s=g["tca_s"],
+        hmd_m=g["hmd_m"],
+        vmd_m=g["vmd_m"],
+        relative_heading_rad=g["relative_heading_rad"],
+        weight=g["weight"],
+        flux_weight_m_s=g["flux_weight_m_s"],
+        host_speed_m_s=g["host_speed_m_s"],
+        host_altitude_m=g["host_altitude_m"],
+        intruder=track_of(record),
+    )
 
 
 # --- parsing --------------------------------------------------------------------------------------------------------
@@ -212,8 +248,12 @@ def _int(source: str, table: str, key: str, value: Any, low: int, high: int) -> 
 
 
 def _real(source: str, table: str, key: str, value: Any, low: float, high: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) \
-            or not low <= value <= high:
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, int | float)
+        or not math.isfinite(value)
+        or not low <= value <= high
+    ):
         raise StudyError(f"{_where(source, table, key)} = {value!r}; allowed a number {low:g} .. {high:g}")
     return float(value)
 
@@ -236,8 +276,10 @@ def dotted(where: str, name: str) -> str:
         return found[0]
     if found:
         raise StudyError(f"{where} {name!r} is in several groups; write one of {', '.join(sorted(found))}")
-    raise StudyError(f"{where} {name!r} is not an option; allowed a scenario option such as turn_mode, "
-                     "roll_compensation, logic, profile or any group.field of docs/monte-carlo.md")
+    raise StudyError(
+        f"{where} {name!r} is not an option; allowed a scenario option such as turn_mode, "
+        "roll_compensation, logic, profile or any group.field of docs/monte-carlo.md"
+    )
 
 
 def _check(where: str, name: str, value: Any) -> Any:
@@ -281,8 +323,9 @@ def _arms(source: str, raw: Any, base: dict[str, Any], physics_rate_hz: float) -
     from study.mc.arms import _check_saa_combination
 
     if not isinstance(raw, list) or not raw:
-        raise StudyError(f"{source}: [[arm]]: give the arms as [[arm]] tables, the first the unequipped one "
-                         "(saa = false)")
+        raise StudyError(
+            f"{source}: [[arm]]: give the arms as [[arm]] tables, the first the unequipped one (saa = false)"
+        )
     arms, seen = [], set()
     for k, arm in enumerate(raw):
         where = f"{source}: [[arm]] #{k + 1}"
@@ -298,7 +341,7 @@ def _arms(source: str, raw: Any, base: dict[str, Any], physics_rate_hz: float) -
             raise StudyError(f"{where} saa = {saa!r}; allowed true or false")
         raw_over = arm.get("overrides", {})
         if not isinstance(raw_over, dict):
-            raise StudyError(f"{where} overrides: must be a table, e.g. {{turn_mode = \"bank\"}}")
+            raise StudyError(f'{where} overrides: must be a table, e.g. {{turn_mode = "bank"}}')
         overrides = dict(base)
         for key, value in _flatten("", raw_over).items():
             full = dotted(f"{where} overrides", key)
@@ -327,7 +370,7 @@ def parse_encounter_study(source: str, text: str, data: dict[str, Any] | None = 
     from study.airspace.uncor import AIRSPACE_CLASSES, MODELS, model_path
     from study.encounter.scenario import load_scenario
     from study.errors import SAAStudyError
-    from study.world.trim_envelope import TrimEnvelopeError, check_trimmable
+    from study.world.flight.trim_envelope import TrimEnvelopeError, check_trimmable
 
     if data is None:
         try:
@@ -344,12 +387,15 @@ def parse_encounter_study(source: str, text: str, data: dict[str, Any] | None = 
     seed = _int(source, "encounters", "seed", enc.get("seed", 1), 0, 2**63 - 1)
     model = enc.get("model", "fwse")
     if not isinstance(model, str) or not model_path(model).is_file():
-        raise StudyError(f"{_where(source, 'encounters', 'model')} = {model!r}; allowed {', '.join(MODELS)} or the "
-                         "path of an MIT LL uncorrelated model file")
+        raise StudyError(
+            f"{_where(source, 'encounters', 'model')} = {model!r}; allowed {', '.join(MODELS)} or the "
+            "path of an MIT LL uncorrelated model file"
+        )
     cls = enc.get("airspace_class")
     if cls is not None and cls not in AIRSPACE_CLASSES:
-        raise StudyError(f"{_where(source, 'encounters', 'airspace_class')} = {cls!r}; allowed "
-                         f"{', '.join(AIRSPACE_CLASSES)}")
+        raise StudyError(
+            f"{_where(source, 'encounters', 'airspace_class')} = {cls!r}; allowed {', '.join(AIRSPACE_CLASSES)}"
+        )
     tca = enc.get("tca_s", [50, 70])
     if not isinstance(tca, list) or len(tca) != 2:
         raise StudyError(f"{_where(source, 'encounters', 'tca_s')} = {tca!r}; allowed [first, last] whole seconds")
@@ -359,8 +405,10 @@ def parse_encounter_study(source: str, text: str, data: dict[str, Any] | None = 
 
     scenario_name = host.get("scenario", "paper-1-head-on")
     if not isinstance(scenario_name, str) or not scenario_name:
-        raise StudyError(f"{_where(source, 'host', 'scenario')} = {scenario_name!r}; allowed a scenario name of "
-                         "study/scenarios (e.g. \"paper-1-head-on\") or a scenario file path")
+        raise StudyError(
+            f"{_where(source, 'host', 'scenario')} = {scenario_name!r}; allowed a scenario name of "
+            'study/scenarios (e.g. "paper-1-head-on") or a scenario file path'
+        )
     try:
         base = load_scenario(scenario_name)
     except SAAStudyError as exc:
@@ -372,26 +420,45 @@ def parse_encounter_study(source: str, text: str, data: dict[str, Any] | None = 
     except TrimEnvelopeError as exc:
         raise StudyError(str(exc)) from None
     options = _base_options(source, base.source)
-    flight = {"dynamics": "jsbsim", "physics_rate_hz": float(base.physics_rate_hz),
-              "origin": [base.origin_lat_deg, base.origin_lon_deg, base.origin_height_m],
-              "rejoin_tolerance_m": float(base.rejoin_tolerance_m)}
+    flight = {
+        "dynamics": "jsbsim",
+        "physics_rate_hz": float(base.physics_rate_hz),
+        "origin": [base.origin_lat_deg, base.origin_lon_deg, base.origin_height_m],
+        "rejoin_tolerance_m": float(base.rejoin_tolerance_m),
+    }
     arms = _arms(source, data.get("arm"), options, base.physics_rate_hz)
 
     table, records = None, None
     study = EncounterStudy(
-        source=source, text=text, data=data, name=Path(source).stem, seed=seed, n_encounters=n, arms=arms,
-        encounter_source=kind, model=model, airspace_class=cls, tca_s=(lo, hi), after_tca_s=after,
-        host_aircraft=base.host.aircraft, host_speed_m_s=speed, host_altitude_m=alt, flight=flight)
+        source=source,
+        text=text,
+        data=data,
+        name=Path(source).stem,
+        seed=seed,
+        n_encounters=n,
+        arms=arms,
+        encounter_source=kind,
+        model=model,
+        airspace_class=cls,
+        tca_s=(lo, hi),
+        after_tca_s=after,
+        host_aircraft=base.host.aircraft,
+        host_speed_m_s=speed,
+        host_altitude_m=alt,
+        flight=flight,
+    )
     if kind == "table":
         if not isinstance(enc.get("table"), str):
-            raise StudyError(f"{_where(source, 'encounters', 'table')}: source = \"table\" needs the encounter-set "
-                             "file (.csv or .parquet, docs/encounter-model.md)")
+            raise StudyError(
+                f'{_where(source, "encounters", "table")}: source = "table" needs the encounter-set '
+                "file (.csv or .parquet, docs/encounter-model.md)"
+            )
         table = str(Path(source).parent / enc["table"])
         records = _table_records(study, table)
         n = min(n, len(records))
         study = dataclasses.replace(study, table=table, table_records=records, n_encounters=n)
     elif "table" in enc:
-        raise StudyError(f"{_where(source, 'encounters', 'table')}: only with source = \"table\"")
+        raise StudyError(f'{_where(source, "encounters", "table")}: only with source = "table"')
     return study
 
 
@@ -403,9 +470,11 @@ def _table_records(study: EncounterStudy, table: str) -> tuple[dict[str, Any], .
         raise StudyError(f"{table}: no encounter in the file")
     for k, (_, e) in enumerate(pairs):
         if abs(e.host_speed_m_s - study.host_speed_m_s) > 1e-9 or abs(e.host_altitude_m - study.host_altitude_m) > 1e-9:
-            raise StudyError(f"{table}: encounter {k}: host_speed_m_s {e.host_speed_m_s:g} / host_altitude_m "
-                             f"{e.host_altitude_m:g} differ from {study.source} [host] ({study.host_speed_m_s:g} / "
-                             f"{study.host_altitude_m:g}); allowed the study's host")
+            raise StudyError(
+                f"{table}: encounter {k}: host_speed_m_s {e.host_speed_m_s:g} / host_altitude_m "
+                f"{e.host_altitude_m:g} differ from {study.source} [host] ({study.host_speed_m_s:g} / "
+                f"{study.host_altitude_m:g}); allowed the study's host"
+            )
     # flight seeds by encounter_id: an exported set flown back with the study's seed flies the same seeds
     records = []
     for k, (key, e) in enumerate(pairs):

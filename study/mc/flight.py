@@ -22,7 +22,7 @@ import numpy as np
 
 from study.encounter.metrics import METRIC_NAMES
 from study.mc.arms import PIPELINE_KEYS, split_overrides
-from study.world.vehicle import AircraftInit
+from study.world.flight.vehicle import AircraftInit
 
 # Every metric fly() returns (the fields of study.encounter.metrics.Metrics); the runner stores them all.
 METRICS = METRIC_NAMES
@@ -41,7 +41,7 @@ def saa_params(arm: dict[str, Any]):
 def encounter_scenario(record: dict[str, Any], arm: dict[str, Any], seed: int):
     """The ``Scenario`` that flies this encounter under this arm (``study.encounter.scenario.build_scenario``)."""
     from study.encounter.scenario import build_scenario
-    from study.world.vehicle import FlightModel
+    from study.world.flight.vehicle import FlightModel
 
     groups = split_overrides(arm.get("overrides", {}))
     flight = record.get("flight", {})
@@ -77,7 +77,7 @@ def intruder_track(record: dict[str, Any]):
     """The ``TimedTrack`` the intruder of an encounter-set record follows (None: it flies its behaviour)."""
     if "track" not in record:
         return None
-    from study.world.track_follower import TimedTrack
+    from study.world.flight.track_follower import TimedTrack
 
     t = record["track"]
     return TimedTrack(np.asarray(t["t_s"], float), np.asarray(t["position_ned_m"], float))
@@ -88,8 +88,12 @@ def run(record: dict[str, Any], arm: dict[str, Any], seed: int, metrics_only: bo
     log only what the metrics read, as a study run does)."""
     from study.encounter.engine import run_encounter
 
-    return run_encounter(encounter_scenario(record, arm, seed), seed=seed, intruder_track=intruder_track(record),
-                         metrics_only=metrics_only)
+    return run_encounter(
+        encounter_scenario(record, arm, seed),
+        seed=seed,
+        intruder_track=intruder_track(record),
+        metrics_only=metrics_only,
+    )
 
 
 def fly(record: dict[str, Any], arm: dict[str, Any], seed: int) -> dict[str, Any]:

@@ -31,16 +31,18 @@ def fly_spec(spec: dict[str, Any]):
     result = run(spec["record"], spec["arm"], seed)
     stored = spec.get("metrics") or {}
     differences = metric_differences(stored, result.metrics) if spec.get("status", "ok") == "ok" else {}
-    result.extra.update({
-        "arm": spec["arm"]["name"],
-        "arm_id": int(spec["arm"]["arm_id"]),
-        "encounter_index": int(spec["record"]["encounter_index"]),
-        "run_id": int(spec["run_id"]),
-        "seed": seed,
-        "stored_status": spec.get("status", "ok"),
-        "stored_metrics": stored,
-        "metric_differences": differences,
-    })
+    result.extra.update(
+        {
+            "arm": spec["arm"]["name"],
+            "arm_id": int(spec["arm"]["arm_id"]),
+            "encounter_index": int(spec["record"]["encounter_index"]),
+            "run_id": int(spec["run_id"]),
+            "seed": seed,
+            "stored_status": spec.get("status", "ok"),
+            "stored_metrics": stored,
+            "metric_differences": differences,
+        }
+    )
     return result
 
 
@@ -96,9 +98,11 @@ def mismatch_warning(result) -> str | None:
         return None
     items = ", ".join(f"{k}: stored {a!r}, re-flown {b!r}" for k, (a, b) in list(diff.items())[:4])
     more = f" (+{len(diff) - 4} more)" if len(diff) > 4 else ""
-    return (f"warning: run {result.extra.get('run_id')} (encounter {result.extra.get('encounter_index')}, arm "
-            f"{result.extra.get('arm')!r}) re-flown from seed {result.extra.get('seed')} does not reproduce its "
-            f"stored metrics: {items}{more}")
+    return (
+        f"warning: run {result.extra.get('run_id')} (encounter {result.extra.get('encounter_index')}, arm "
+        f"{result.extra.get('arm')!r}) re-flown from seed {result.extra.get('seed')} does not reproduce its "
+        f"stored metrics: {items}{more}"
+    )
 
 
 # -- time series -------------------------------------------------------------------------------------------------

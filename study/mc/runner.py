@@ -93,8 +93,12 @@ def fly_one(
     }
 
 
-def fly_batch(study: Study, items: list[tuple[int, dict[str, Any]]], flight: str = DEFAULT_FLIGHT,
-              records: dict[int, dict] | None = None) -> list[dict]:
+def fly_batch(
+    study: Study,
+    items: list[tuple[int, dict[str, Any]]],
+    flight: str = DEFAULT_FLIGHT,
+    records: dict[int, dict] | None = None,
+) -> list[dict]:
     """``fly_one`` for each ``(index, arm)`` of one task, each encounter sampled once (or taken from ``records``,
     which the main process ships for an encounter table)."""
     records = dict(records or {})
@@ -118,8 +122,14 @@ def local_cluster(n_workers: int, threads_per_worker: int = 1):
     from distributed import LocalCluster
 
     with dask.config.set(CLUSTER_CONFIG):
-        return LocalCluster(n_workers=n_workers, threads_per_worker=threads_per_worker, processes=True,
-                            host="127.0.0.1", dashboard_address=":0", silence_logs=40)
+        return LocalCluster(
+            n_workers=n_workers,
+            threads_per_worker=threads_per_worker,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=":0",
+            silence_logs=40,
+        )
 
 
 @dataclass
@@ -190,8 +200,15 @@ def run_study(
     own_client = own_cluster = None
     try:
         todo, total, skipped = _open(store, study, n_enc, resume, retry_failed, allow_other_code)
-        bar = tqdm(total=total, initial=skipped, unit="run", disable=not progress, dynamic_ncols=True,
-                   desc=study.name, smoothing=0.1)
+        bar = tqdm(
+            total=total,
+            initial=skipped,
+            unit="run",
+            disable=not progress,
+            dynamic_ncols=True,
+            desc=study.name,
+            smoothing=0.1,
+        )
         ok = failed = 0
         if skipped < total:
             if client is None:
@@ -208,8 +225,9 @@ def run_study(
             own_cluster.close()
 
 
-def _open(store: ResultStore, study: Study, n_enc: int, resume: bool, retry_failed: bool,
-          allow_other_code: bool = False) -> tuple[Iterator[tuple[int, dict]], int, int]:
+def _open(
+    store: ResultStore, study: Study, n_enc: int, resume: bool, retry_failed: bool, allow_other_code: bool = False
+) -> tuple[Iterator[tuple[int, dict]], int, int]:
     """Record (or check) the study in its store; the runs still to fly, the total and those already stored."""
     store.initialise(study, resume=resume, allow_other_code=allow_other_code)
     if retry_failed:
@@ -220,8 +238,18 @@ def _open(store: ResultStore, study: Study, n_enc: int, resume: bool, retry_fail
     return _pending(study, n_enc, done), total, skipped
 
 
-def _fly_pending(client, study: Study, todo: Iterator[tuple[int, dict]], store: ResultStore, bar, flight: str,
-                 retries: int, workers: int | None, batch: int | None, n_todo: int) -> tuple[int, int]:
+def _fly_pending(
+    client,
+    study: Study,
+    todo: Iterator[tuple[int, dict]],
+    store: ResultStore,
+    bar,
+    flight: str,
+    retries: int,
+    workers: int | None,
+    batch: int | None,
+    n_todo: int,
+) -> tuple[int, int]:
     """Fly ``todo`` on ``client`` in tasks of ``batch`` runs with at most ``window`` tasks in flight, storing each
     run as its task finishes; ``(ok, failed)``."""
     from distributed import as_completed
@@ -240,8 +268,16 @@ def _fly_pending(client, study: Study, todo: Iterator[tuple[int, dict]], store: 
             return None
         index, arm = items[0]
         records = {i: study.record(i) for i, _ in items} if ships else None
-        fut = client.submit(fly_batch, task_study, items, flight, records,
-                            key=f"saa-mc-{token}-{index}-{arm['arm_id']}", pure=False, retries=retries)
+        fut = client.submit(
+            fly_batch,
+            task_study,
+            items,
+            flight,
+            records,
+            key=f"saa-mc-{token}-{index}-{arm['arm_id']}",
+            pure=False,
+            retries=retries,
+        )
         submitted[fut.key] = items
         return fut
 

@@ -37,7 +37,7 @@ import numpy as np
 
 from saa_core.conventions import remainder_pi
 from study.mc.studyfile import Study
-from study.world.vehicle import AircraftInit
+from study.world.flight.vehicle import AircraftInit
 
 _MIN_HORIZONTAL_CLOSING_M_S = 0.5
 _MAX_REDRAWS = 200
@@ -60,8 +60,9 @@ def _velocity(speed_m_s: float, heading_rad: float, flight_path_rad: float) -> n
     return speed_m_s * np.array([cg * math.cos(heading_rad), cg * math.sin(heading_rad), -math.sin(flight_path_rad)])
 
 
-def _intruder_heading_from_bearing(v_h: np.ndarray, host_heading_rad: float, bearing_rad: float,
-                                   horizontal_speed_m_s: float) -> float | None:
+def _intruder_heading_from_bearing(
+    v_h: np.ndarray, host_heading_rad: float, bearing_rad: float, horizontal_speed_m_s: float
+) -> float | None:
     """Heading that makes the intruder close along ``-w = k u`` (k > 0), ``u`` the approach bearing; None if none.
 
     ``v_i_h = v_h_h - k u`` and ``|v_i_h| = s`` give ``k^2 - 2 k (v_h_h . u) + |v_h_h|^2 - s^2 = 0``; the larger
@@ -110,13 +111,30 @@ def sample_encounter(study: Study, index: int) -> dict[str, Any]:
         if record is not None:
             break
     else:
-        raise SamplingError(f"{study.source}: encounter {index}: no buildable geometry in {_MAX_REDRAWS} draws; "
-                            "check intruder speeds against approach_bearing_rad")
-    record.update(encounter_index=index, threatening=threatening, flight_seed=flight_seed,
-                  duration_s=record["geometry"]["time_to_cpa_s"] + study.duration_after_cpa_s,
-                  flight={"dynamics": study.dynamics.value, "rejoin_tolerance_m": study.rejoin_tolerance_m})
-    return {k: record[k] for k in ("encounter_index", "threatening", "flight_seed", "duration_s", "flight",
-                                   "geometry", "host", "intruder")}
+        raise SamplingError(
+            f"{study.source}: encounter {index}: no buildable geometry in {_MAX_REDRAWS} draws; "
+            "check intruder speeds against approach_bearing_rad"
+        )
+    record.update(
+        encounter_index=index,
+        threatening=threatening,
+        flight_seed=flight_seed,
+        duration_s=record["geometry"]["time_to_cpa_s"] + study.duration_after_cpa_s,
+        flight={"dynamics": study.dynamics.value, "rejoin_tolerance_m": study.rejoin_tolerance_m},
+    )
+    return {
+        k: record[k]
+        for k in (
+            "encounter_index",
+            "threatening",
+            "flight_seed",
+            "duration_s",
+            "flight",
+            "geometry",
+            "host",
+            "intruder",
+        )
+    }
 
 
 def _try_geometry(study: Study, laws: dict[str, Any], rng: np.random.Generator) -> dict[str, Any] | None:

@@ -131,11 +131,25 @@ def _rate(flags: pd.Series, confidence: float) -> dict[str, float]:
 def _distribution(values: pd.Series) -> dict[str, float]:
     v = values.dropna().astype(float).to_numpy()
     if v.size == 0:
-        return {"n": 0, "mean": math.nan, "p05": math.nan, "p50": math.nan, "p95": math.nan, "min": math.nan,
-                "max": math.nan}
+        return {
+            "n": 0,
+            "mean": math.nan,
+            "p05": math.nan,
+            "p50": math.nan,
+            "p95": math.nan,
+            "min": math.nan,
+            "max": math.nan,
+        }
     p05, p50, p95 = np.quantile(v, [0.05, 0.5, 0.95])
-    return {"n": int(v.size), "mean": float(v.mean()), "p05": float(p05), "p50": float(p50), "p95": float(p95),
-            "min": float(v.min()), "max": float(v.max())}
+    return {
+        "n": int(v.size),
+        "mean": float(v.mean()),
+        "p05": float(p05),
+        "p50": float(p50),
+        "p95": float(p95),
+        "min": float(v.min()),
+        "max": float(v.max()),
+    }
 
 
 def summarize(df: pd.DataFrame, confidence: float = 0.95) -> pd.DataFrame:
@@ -151,19 +165,36 @@ def summarize(df: pd.DataFrame, confidence: float = 0.95) -> pd.DataFrame:
         a_ok = ok[ok["arm_id"] == arm_id]
         a_thr = threat[threat["arm_id"] == arm_id]
         a_safe = a_ok[~a_ok["threatening"].astype(bool)]
-        row: dict[str, object] = {"arm_id": int(arm_id), "arm": name, "runs": len(runs),
-                                  "failed": int((runs["status"] == "failed").sum()),
-                                  "threatening": len(a_thr), "non_threatening": len(a_safe)}
-        for label, flags in (("nmac", a_thr["nmac"]), ("lowc", a_thr["lowc"]),
-                             ("false_maneuver", a_safe["maneuvered"]), ("maneuver", a_thr["maneuvered"])):
+        row: dict[str, object] = {
+            "arm_id": int(arm_id),
+            "arm": name,
+            "runs": len(runs),
+            "failed": int((runs["status"] == "failed").sum()),
+            "threatening": len(a_thr),
+            "non_threatening": len(a_safe),
+        }
+        for label, flags in (
+            ("nmac", a_thr["nmac"]),
+            ("lowc", a_thr["lowc"]),
+            ("false_maneuver", a_safe["maneuvered"]),
+            ("maneuver", a_thr["maneuvered"]),
+        ):
             for key, value in _rate(flags, confidence).items():
                 row[f"{label}_{key}"] = value
         paired = a_thr.set_index("encounter_index")["nmac"]
         common = paired.index.intersection(ref.index)
-        rr = paired_risk_ratio(paired.loc[common].astype(bool).to_numpy(), ref.loc[common].astype(bool).to_numpy(),
-                               confidence)
-        row.update(risk_ratio=rr.ratio, risk_ratio_lo=rr.lo, risk_ratio_hi=rr.hi, risk_ratio_note=rr.note,
-                   weighted=False, n=len(a_thr), ess=float(len(a_thr)))
+        rr = paired_risk_ratio(
+            paired.loc[common].astype(bool).to_numpy(), ref.loc[common].astype(bool).to_numpy(), confidence
+        )
+        row.update(
+            risk_ratio=rr.ratio,
+            risk_ratio_lo=rr.lo,
+            risk_ratio_hi=rr.hi,
+            risk_ratio_note=rr.note,
+            weighted=False,
+            n=len(a_thr),
+            ess=float(len(a_thr)),
+        )
         row["never_in_view"], row["never_in_view_share"] = _never_in_view(a_thr)
         for metric in ("min_separation_m", "max_path_deviation_m", "time_to_rejoin_s"):
             for key, value in _distribution(a_thr[metric]).items():
@@ -183,10 +214,15 @@ def effective_sample_size(w) -> float:
     return float(np.sum(w) ** 2 / s2) if s2 > 0 else 0.0
 
 
-def weighted_paired_summary(events: dict[str, np.ndarray], w, seed: int = 0,
-                            replicates: int = BOOTSTRAP_REPLICATES, confidence: float = 0.95,
-                            reference: int | dict[str, int] = 0,
-                            masks: dict[str, np.ndarray] | None = None) -> dict[str, list]:
+def weighted_paired_summary(
+    events: dict[str, np.ndarray],
+    w,
+    seed: int = 0,
+    replicates: int = BOOTSTRAP_REPLICATES,
+    confidence: float = 0.95,
+    reference: int | dict[str, int] = 0,
+    masks: dict[str, np.ndarray] | None = None,
+) -> dict[str, list]:
     """Weighted rates and risk ratios of paired arms with bootstrap intervals over encounters.
 
     ``events[name]`` is an (encounters, arms) 0/1 array; ``w`` the encounters' weights. ``reference`` is the column
@@ -212,8 +248,10 @@ def weighted_paired_summary(events: dict[str, np.ndarray], w, seed: int = 0,
     ys = {name: np.asarray(y, dtype=float) for name, y in events.items()}
     for name, y in ys.items():
         if y.ndim != 2 or y.shape[0] != n or not 0 <= refs[name] < y.shape[1]:
-            raise ValueError(f"events[{name!r}] must be (encounters={n}, arms) with the reference column "
-                             f"{refs[name]} among its arms, got shape {y.shape}")
+            raise ValueError(
+                f"events[{name!r}] must be (encounters={n}, arms) with the reference column "
+                f"{refs[name]} among its arms, got shape {y.shape}"
+            )
     m = {name: np.asarray(masks[name], dtype=float) if name in masks else np.ones(n) for name in events}
     for name, v in m.items():
         if v.shape != (n,):
@@ -258,9 +296,18 @@ def weighted_paired_summary(events: dict[str, np.ndarray], w, seed: int = 0,
                 note = "same events as the reference in every encounter: the bootstrap interval is [1, 1]"
             r_lo, r_hi = percentiles(ratio_boot)
             lo, hi = percentiles(rate_boot)
-            rows.append({"rate": float(point[a] / denom) if denom > 0 else math.nan, "lo": lo, "hi": hi,
-                         "count": int(np.sum(y[:, a] * m[name])), "ratio": ratio, "ratio_lo": r_lo,
-                         "ratio_hi": r_hi, "note": note})
+            rows.append(
+                {
+                    "rate": float(point[a] / denom) if denom > 0 else math.nan,
+                    "lo": lo,
+                    "hi": hi,
+                    "count": int(np.sum(y[:, a] * m[name])),
+                    "ratio": ratio,
+                    "ratio_lo": r_lo,
+                    "ratio_hi": r_hi,
+                    "note": note,
+                }
+            )
         out[name] = rows
     return out
 
@@ -276,8 +323,14 @@ def _first_detection(df: pd.DataFrame) -> pd.Series:
 
     if "metrics_json" not in df.columns:
         return pd.Series(math.nan, index=df.index)
-    return pd.Series([json.loads(s).get("first_detection_s", math.nan) if isinstance(s, str) else math.nan
-                      for s in df["metrics_json"]], index=df.index, dtype=float)
+    return pd.Series(
+        [
+            json.loads(s).get("first_detection_s", math.nan) if isinstance(s, str) else math.nan
+            for s in df["metrics_json"]
+        ],
+        index=df.index,
+        dtype=float,
+    )
 
 
 def _never_in_view(runs: pd.DataFrame) -> tuple[int, float]:
@@ -288,8 +341,9 @@ def _never_in_view(runs: pd.DataFrame) -> tuple[int, float]:
     return never, never / len(seen)
 
 
-def weighted_summary(df: pd.DataFrame, confidence: float = 0.95, seed: int = 0,
-                     replicates: int = BOOTSTRAP_REPLICATES) -> pd.DataFrame:
+def weighted_summary(
+    df: pd.DataFrame, confidence: float = 0.95, seed: int = 0, replicates: int = BOOTSTRAP_REPLICATES
+) -> pd.DataFrame:
     """``summarize`` for a weighted store: weighted P(NMAC), P(LoWC) and risk ratios (NMAC and LoWC) with the
     paired weighted bootstrap, on the encounters flown ok in every arm; n, ESS and failed runs per arm."""
     arms = df[["arm_id", "arm_name"]].drop_duplicates().sort_values("arm_id")
@@ -300,8 +354,10 @@ def weighted_summary(df: pd.DataFrame, confidence: float = 0.95, seed: int = 0,
     used = ok[ok["encounter_index"].isin(encs)]
     first = used[used["arm_id"] == arm_ids[0]].set_index("encounter_index").loc[encs]
     w = (first["weight"] * first["flux_weight_m_s"].fillna(1.0)).to_numpy(float)
-    events = {k: used.pivot(index="encounter_index", columns="arm_id", values=k).loc[encs, arm_ids]
-              .astype(float).to_numpy() for k in ("nmac", "lowc")}
+    events = {
+        k: used.pivot(index="encounter_index", columns="arm_id", values=k).loc[encs, arm_ids].astype(float).to_numpy()
+        for k in ("nmac", "lowc")
+    }
     stats = weighted_paired_summary(events, w, seed, replicates, confidence) if len(encs) else None
     ess = effective_sample_size(w) if len(encs) else 0.0
     rows = []
@@ -309,20 +365,52 @@ def weighted_summary(df: pd.DataFrame, confidence: float = 0.95, seed: int = 0,
         runs = df[df["arm_id"] == arm_id]
         a_used = used[used["arm_id"] == arm_id]
         never, never_share = _never_in_view(a_used)
-        row: dict[str, object] = {"arm_id": int(arm_id), "arm": name, "runs": len(runs),
-                                  "failed": int((runs["status"] == "failed").sum()),
-                                  "threatening": len(a_used), "non_threatening": 0, "weighted": True,
-                                  "n": int(len(encs)), "ess": ess, "never_in_view": never,
-                                  "never_in_view_share": never_share}
+        row: dict[str, object] = {
+            "arm_id": int(arm_id),
+            "arm": name,
+            "runs": len(runs),
+            "failed": int((runs["status"] == "failed").sum()),
+            "threatening": len(a_used),
+            "non_threatening": 0,
+            "weighted": True,
+            "n": int(len(encs)),
+            "ess": ess,
+            "never_in_view": never,
+            "never_in_view_share": never_share,
+        }
         for k in ("nmac", "lowc"):
-            s = stats[k][a] if stats else {"rate": math.nan, "lo": math.nan, "hi": math.nan, "count": 0,
-                                            "ratio": math.nan, "ratio_lo": math.nan, "ratio_hi": math.nan,
-                                            "note": "no encounter flown ok in every arm"}
-            row.update({f"{k}_k": s["count"], f"{k}_n": int(len(encs)), f"{k}_rate": s["rate"], f"{k}_lo": s["lo"],
-                        f"{k}_hi": s["hi"]})
+            s = (
+                stats[k][a]
+                if stats
+                else {
+                    "rate": math.nan,
+                    "lo": math.nan,
+                    "hi": math.nan,
+                    "count": 0,
+                    "ratio": math.nan,
+                    "ratio_lo": math.nan,
+                    "ratio_hi": math.nan,
+                    "note": "no encounter flown ok in every arm",
+                }
+            )
+            row.update(
+                {
+                    f"{k}_k": s["count"],
+                    f"{k}_n": int(len(encs)),
+                    f"{k}_rate": s["rate"],
+                    f"{k}_lo": s["lo"],
+                    f"{k}_hi": s["hi"],
+                }
+            )
             prefix = "risk_ratio" if k == "nmac" else "lowc_risk_ratio"
-            row.update({prefix: s["ratio"], f"{prefix}_lo": s["ratio_lo"], f"{prefix}_hi": s["ratio_hi"],
-                        f"{prefix}_note": s["note"]})
+            row.update(
+                {
+                    prefix: s["ratio"],
+                    f"{prefix}_lo": s["ratio_lo"],
+                    f"{prefix}_hi": s["ratio_hi"],
+                    f"{prefix}_note": s["note"],
+                }
+            )
         for label, flags in (("false_maneuver", a_used["maneuvered"].iloc[:0]), ("maneuver", a_used["maneuvered"])):
             for key, value in _rate(flags, confidence).items():
                 row[f"{label}_{key}"] = value
@@ -336,8 +424,10 @@ def weighted_summary(df: pd.DataFrame, confidence: float = 0.95, seed: int = 0,
 def format_weighted_summary(summary: pd.DataFrame) -> str:
     """The plain-text table of ``weighted_summary``: weighted rates and risk ratios with their intervals, beside
     the arm's n, effective sample size and failed runs."""
-    lines = [f"{'arm':<28} {'n':>5} {'ESS':>7} {'failed':>6}  {'P(NMAC) [95% CI] (count)':<30} "
-             f"{'risk ratio [95% CI]':<22} {'P(LoWC) [95% CI]':<22} {'LoWC ratio [95% CI]':<22} {'not seen':>8}"]
+    lines = [
+        f"{'arm':<28} {'n':>5} {'ESS':>7} {'failed':>6}  {'P(NMAC) [95% CI] (count)':<30} "
+        f"{'risk ratio [95% CI]':<22} {'P(LoWC) [95% CI]':<22} {'LoWC ratio [95% CI]':<22} {'not seen':>8}"
+    ]
 
     def ci(r, a, b, c):
         return f"{r[a]:.3f} [{r[b]:.3f}, {r[c]:.3f}]" if math.isfinite(r[a]) else "undefined"
@@ -347,16 +437,25 @@ def format_weighted_summary(summary: pd.DataFrame) -> str:
         nmac = f"{ci(r, 'nmac_rate', 'nmac_lo', 'nmac_hi')} ({r['nmac_k']})"
         rr = "(reference)" if ref else ci(r, "risk_ratio", "risk_ratio_lo", "risk_ratio_hi")
         lrr = "(reference)" if ref else ci(r, "lowc_risk_ratio", "lowc_risk_ratio_lo", "lowc_risk_ratio_hi")
-        lines.append(f"{str(r['arm'])[:28]:<28} {r['n']:>5} {r['ess']:>7.1f} {r['failed']:>6}  {nmac:<30} {rr:<22} "
-                     f"{ci(r, 'lowc_rate', 'lowc_lo', 'lowc_hi'):<22} {lrr:<22} {r['never_in_view']:>8}")
-    lines.append("weighted by importance x flux weight; 95 % intervals: paired bootstrap over encounters (one resample "
-                 "shared by all arms); n: encounters flown ok in every arm; not seen: intruder never detected")
+        lines.append(
+            f"{str(r['arm'])[:28]:<28} {r['n']:>5} {r['ess']:>7.1f} {r['failed']:>6}  {nmac:<30} {rr:<22} "
+            f"{ci(r, 'lowc_rate', 'lowc_lo', 'lowc_hi'):<22} {lrr:<22} {r['never_in_view']:>8}"
+        )
+    lines.append(
+        "weighted by importance x flux weight; 95 % intervals: paired bootstrap over encounters (one resample "
+        "shared by all arms); n: encounters flown ok in every arm; not seen: intruder never detected"
+    )
     failed = int(summary["failed"].sum()) if len(summary) else 0
     if failed:
-        lines.append(f"{failed} failed runs: their encounters are left out of every arm (their reasons: the error "
-                     "column of saa export --csv)")
-    notes = [f"{r['arm']}: {r['risk_ratio_note']}" for _, r in summary.iterrows()
-             if r["arm_id"] != 0 and r["risk_ratio_note"]]
+        lines.append(
+            f"{failed} failed runs: their encounters are left out of every arm (their reasons: the error "
+            "column of saa export --csv)"
+        )
+    notes = [
+        f"{r['arm']}: {r['risk_ratio_note']}"
+        for _, r in summary.iterrows()
+        if r["arm_id"] != 0 and r["risk_ratio_note"]
+    ]
     lines += notes
     return "\n".join(lines)
 
@@ -367,8 +466,10 @@ def format_summary(summary: pd.DataFrame) -> str:
     ``format_weighted_summary``."""
     if len(summary) and "weighted" in summary.columns and bool(summary["weighted"].iloc[0]):
         return format_weighted_summary(summary)
-    lines = [f"{'arm':<28} {'runs (failed)':>14} {'P(NMAC) [95% CI]':<26} {'risk ratio [95% CI]':<24} "
-             f"{'LoWC rate [95% CI]':<26} {'false man. [95% CI]':<26} {'min sep p50 m':>13}"]
+    lines = [
+        f"{'arm':<28} {'runs (failed)':>14} {'P(NMAC) [95% CI]':<26} {'risk ratio [95% CI]':<24} "
+        f"{'LoWC rate [95% CI]':<26} {'false man. [95% CI]':<26} {'min sep p50 m':>13}"
+    ]
 
     def rate(r, key):
         return f"{r[f'{key}_k']}/{r[f'{key}_n']} [{r[f'{key}_lo']:.3f}, {r[f'{key}_hi']:.3f}]"
@@ -381,10 +482,14 @@ def format_summary(summary: pd.DataFrame) -> str:
         else:
             rr = f"{r['risk_ratio']:.3f} [{r['risk_ratio_lo']:.3f}, {r['risk_ratio_hi']:.3f}]"
         runs = f"{r['runs']} ({r['failed']})"
-        lines.append(f"{str(r['arm'])[:28]:<28} {runs:>14} {rate(r, 'nmac'):<26} {rr:<24} {rate(r, 'lowc'):<26} "
-                     f"{rate(r, 'false_maneuver'):<26} {r['min_separation_m_p50']:>13.1f}")
+        lines.append(
+            f"{str(r['arm'])[:28]:<28} {runs:>14} {rate(r, 'nmac'):<26} {rr:<24} {rate(r, 'lowc'):<26} "
+            f"{rate(r, 'false_maneuver'):<26} {r['min_separation_m_p50']:>13.1f}"
+        )
     failed = int(summary["failed"].sum()) if len(summary) else 0
     if failed:
-        lines.append(f"{failed} failed runs are left out of every rate above (their reasons: the error column of "
-                     "saa export --csv)")
+        lines.append(
+            f"{failed} failed runs are left out of every rate above (their reasons: the error column of "
+            "saa export --csv)"
+        )
     return "\n".join(lines)

@@ -115,8 +115,9 @@ def _check_is_store(path: Path) -> None:
     with open(path, "rb") as fh:
         head = fh.read(len(SQLITE_HEADER))
     if head and head != SQLITE_HEADER:
-        raise StoreError(f"{path}: not a results file (not SQLite); give the .sqlite written by saa mc, or a new "
-                         "file name")
+        raise StoreError(
+            f"{path}: not a results file (not SQLite); give the .sqlite written by saa mc, or a new file name"
+        )
 
 
 def _lock(path: Path) -> int:
@@ -133,8 +134,9 @@ def _lock(path: Path) -> int:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:
         os.close(fd)
-        raise StoreError(f"{path}: another saa mc is writing this results file; wait for it to finish, or choose "
-                         "another --out") from None
+        raise StoreError(
+            f"{path}: another saa mc is writing this results file; wait for it to finish, or choose another --out"
+        ) from None
     return fd
 
 
@@ -152,8 +154,9 @@ def connect(path: str | Path) -> sqlite3.Connection:
                 conn.execute(f"ALTER TABLE runs ADD COLUMN {name} {kind}")
     except sqlite3.DatabaseError as exc:
         conn.close()
-        raise StoreError(f"{path}: not a usable results file ({exc}); give the .sqlite written by saa mc, or a new "
-                         "file name") from None
+        raise StoreError(
+            f"{path}: not a usable results file ({exc}); give the .sqlite written by saa mc, or a new file name"
+        ) from None
     return conn
 
 
@@ -171,9 +174,24 @@ def _jsonable(x: Any) -> Any:
     raise TypeError(f"not JSON-serialisable: {type(x).__name__}")
 
 
-_RUN_COLUMNS = ("encounter_index", "arm_id", "seed", "threatening", "inputs_json", "status", "error", "metrics_json",
-                "software_version", "code_identity", "wall_time_s", "worker", "finished_utc", "weight",
-                "flux_weight_m_s", *METRIC_COLUMNS)
+_RUN_COLUMNS = (
+    "encounter_index",
+    "arm_id",
+    "seed",
+    "threatening",
+    "inputs_json",
+    "status",
+    "error",
+    "metrics_json",
+    "software_version",
+    "code_identity",
+    "wall_time_s",
+    "worker",
+    "finished_utc",
+    "weight",
+    "flux_weight_m_s",
+    *METRIC_COLUMNS,
+)
 _INSERT_RUN = f"INSERT INTO runs ({', '.join(_RUN_COLUMNS)}) VALUES ({', '.join('?' for _ in _RUN_COLUMNS)})"
 
 
@@ -212,8 +230,10 @@ class ResultStore:
 
     # -- study and arms -------------------------------------------------------------------------------------
     def stored_study(self) -> dict[str, Any] | None:
-        cur = self.conn.execute("SELECT name, source_path, study_toml, study_json, study_seed, software_version, "
-                                "created_utc FROM study WHERE id = 1")
+        cur = self.conn.execute(
+            "SELECT name, source_path, study_toml, study_json, study_seed, software_version, "
+            "created_utc FROM study WHERE id = 1"
+        )
         row = cur.fetchone()
         if row is None:
             return None
@@ -222,8 +242,10 @@ class ResultStore:
 
     def identities(self) -> list[str]:
         """The distinct code identities of the stored runs (schema-1 runs: their software version)."""
-        rows = self.conn.execute("SELECT DISTINCT COALESCE(code_identity, 'saa-envelope ' || software_version || "
-                                 "' (no source hash)') FROM runs ORDER BY 1")
+        rows = self.conn.execute(
+            "SELECT DISTINCT COALESCE(code_identity, 'saa-envelope ' || software_version || "
+            "' (no source hash)') FROM runs ORDER BY 1"
+        )
         return [r[0] for r in rows]
 
     def initialise(self, study, resume: bool, allow_other_code: bool = False) -> None:
@@ -242,26 +264,40 @@ class ResultStore:
                     "or restore the study file."
                 )
             if not resume:
-                raise StoreError(f"{self.path} already holds runs of this study; pass --resume to continue it, "
-                                 "or choose a new --out file")
-            stored_arms = {r[0]: (r[1], bool(r[2]), r[3]) for r in
-                           self.conn.execute("SELECT arm_id, name, saa_enabled, overrides_json FROM arms")}
+                raise StoreError(
+                    f"{self.path} already holds runs of this study; pass --resume to continue it, "
+                    "or choose a new --out file"
+                )
+            stored_arms = {
+                r[0]: (r[1], bool(r[2]), r[3])
+                for r in self.conn.execute("SELECT arm_id, name, saa_enabled, overrides_json FROM arms")
+            }
             wanted = {a["arm_id"]: (a["name"], a["saa_enabled"], _json(a["overrides"])) for a in study.arms}
             if stored_arms != wanted:
                 raise StoreError(f"{self.path}: the stored arms differ from those of {study.source}")
             other = [i for i in self.identities() if i != code_identity()]
             if other and not allow_other_code:
-                raise StoreError(f"{self.path}: its runs were made by other code ({'; '.join(other)}), this is "
-                                 f"{code_identity()}; resuming would mix them: use a new --out, or pass "
-                                 "--allow-other-code")
+                raise StoreError(
+                    f"{self.path}: its runs were made by other code ({'; '.join(other)}), this is "
+                    f"{code_identity()}; resuming would mix them: use a new --out, or pass "
+                    "--allow-other-code"
+                )
             return
         self.conn.execute("BEGIN IMMEDIATE")
         try:
             self.conn.execute(
                 "INSERT INTO study (id, name, source_path, study_toml, study_json, study_seed, software_version, "
                 "schema_version, created_utc) VALUES (1, ?, ?, ?, ?, ?, ?, ?, ?)",
-                (study.name, str(study.source), study.text, study.canonical_json(), study.seed, software_version(),
-                 SCHEMA_VERSION, _now()),
+                (
+                    study.name,
+                    str(study.source),
+                    study.text,
+                    study.canonical_json(),
+                    study.seed,
+                    software_version(),
+                    SCHEMA_VERSION,
+                    _now(),
+                ),
             )
             self.conn.executemany(
                 "INSERT INTO arms (arm_id, name, saa_enabled, overrides_json) VALUES (?, ?, ?, ?)",
@@ -274,8 +310,7 @@ class ResultStore:
 
     def arms(self) -> list[dict[str, Any]]:
         rows = self.conn.execute("SELECT arm_id, name, saa_enabled, overrides_json FROM arms ORDER BY arm_id")
-        return [{"arm_id": r[0], "name": r[1], "saa_enabled": bool(r[2]), "overrides": json.loads(r[3])}
-                for r in rows]
+        return [{"arm_id": r[0], "name": r[1], "saa_enabled": bool(r[2]), "overrides": json.loads(r[3])} for r in rows]
 
     # -- runs ------------------------------------------------------------------------------------------------
     def done_keys(self) -> set[tuple[int, int]]:
@@ -309,11 +344,21 @@ class ResultStore:
                 inputs[id(record)] = _json({k: v for k, v in record.items() if k != "track"})
             geometry = record.get("geometry") or {}
             values = [
-                int(run["encounter_index"]), int(run["arm_id"]), int(run["seed"]),
-                int(bool(record["threatening"])), inputs[id(record)], run["status"], run.get("error") or None,
-                _json(metrics) if metrics else None, run.get("software_version") or version,
-                run.get("code_identity") or identity, run.get("wall_time_s"), run.get("worker"), finished,
-                _column_value(geometry.get("weight"), "REAL"), _column_value(geometry.get("flux_weight_m_s"), "REAL"),
+                int(run["encounter_index"]),
+                int(run["arm_id"]),
+                int(run["seed"]),
+                int(bool(record["threatening"])),
+                inputs[id(record)],
+                run["status"],
+                run.get("error") or None,
+                _json(metrics) if metrics else None,
+                run.get("software_version") or version,
+                run.get("code_identity") or identity,
+                run.get("wall_time_s"),
+                run.get("worker"),
+                finished,
+                _column_value(geometry.get("weight"), "REAL"),
+                _column_value(geometry.get("flux_weight_m_s"), "REAL"),
             ]
             values.extend(_column_value(metrics.get(name), kind) for name, kind in METRIC_COLUMNS.items())
             rows.append(values)
@@ -321,8 +366,10 @@ class ResultStore:
         try:
             self.conn.executemany(_INSERT_RUN, rows)
             if tracks:
-                self.conn.executemany("INSERT OR IGNORE INTO encounter_tracks (encounter_index, track_json) "
-                                      "VALUES (?, ?)", list(tracks.items()))
+                self.conn.executemany(
+                    "INSERT OR IGNORE INTO encounter_tracks (encounter_index, track_json) VALUES (?, ?)",
+                    list(tracks.items()),
+                )
             self.conn.execute("COMMIT")
         except BaseException:
             self.conn.execute("ROLLBACK")
@@ -376,8 +423,9 @@ def _read_only(path: str | Path) -> sqlite3.Connection:
         raise StoreError(f"{path}: corrupted or not a results file ({exc}); re-run saa mc into a new --out") from None
     if not {"study", "arms", "runs"} <= tables:
         conn.close()
-        raise StoreError(f"{path}: not a results file written by saa mc (no runs table); give the .sqlite "
-                         "written by saa mc")
+        raise StoreError(
+            f"{path}: not a results file written by saa mc (no runs table); give the .sqlite written by saa mc"
+        )
     return conn
 
 
@@ -408,8 +456,11 @@ def _fetch_read_only(path: str | Path, sql: str) -> list[tuple]:
 
 def read_study(path: str | Path) -> dict[str, Any] | None:
     """The study row of a results file (read-only), as ``ResultStore.stored_study``."""
-    rows = _fetch_read_only(path, "SELECT name, source_path, study_toml, study_json, study_seed, software_version, "
-                                  "created_utc FROM study WHERE id = 1")
+    rows = _fetch_read_only(
+        path,
+        "SELECT name, source_path, study_toml, study_json, study_seed, software_version, "
+        "created_utc FROM study WHERE id = 1",
+    )
     row = rows[0] if rows else None
     keys = ("name", "source_path", "study_toml", "study_json", "study_seed", "software_version", "created_utc")
     return None if row is None else dict(zip(keys, row, strict=True))
@@ -428,8 +479,11 @@ def stored_arms(path: str | Path) -> list[dict[str, Any]]:
 
 def stored_identities(path: str | Path) -> list[str]:
     """The distinct code identities of the runs of a results file (read-only)."""
-    rows = _fetch_read_only(path, "SELECT DISTINCT COALESCE(code_identity, 'saa-envelope ' || software_version || "
-                                  "' (no source hash)') FROM runs ORDER BY 1")
+    rows = _fetch_read_only(
+        path,
+        "SELECT DISTINCT COALESCE(code_identity, 'saa-envelope ' || software_version || "
+        "' (no source hash)') FROM runs ORDER BY 1",
+    )
     return [r[0] for r in rows]
 
 
@@ -443,7 +497,9 @@ def load_results(path: str | Path) -> pd.DataFrame:
     try:
         df = pd.read_sql_query(
             "SELECT r.*, a.name AS arm_name, a.saa_enabled, a.overrides_json FROM runs r "
-            "JOIN arms a USING (arm_id) ORDER BY r.encounter_index, r.arm_id", conn)
+            "JOIN arms a USING (arm_id) ORDER BY r.encounter_index, r.arm_id",
+            conn,
+        )
     except (sqlite3.DatabaseError, pd.errors.DatabaseError) as exc:
         raise StoreError(f"{path}: corrupted results file ({exc}); re-run saa mc into a new --out") from None
     finally:
@@ -460,8 +516,7 @@ def load_results(path: str | Path) -> pd.DataFrame:
     for col, kind in METRIC_COLUMNS.items():
         if kind == "REAL":
             df[col] = df[col].astype(float)
-    geometry = pd.json_normalize([json.loads(s).get("geometry", {}) for s in df["inputs_json"]]).add_prefix(
-        "geometry.")
+    geometry = pd.json_normalize([json.loads(s).get("geometry", {}) for s in df["inputs_json"]]).add_prefix("geometry.")
     geometry.index = df.index
     return pd.concat([df, geometry], axis=1)
 
@@ -477,7 +532,9 @@ def refly_spec(path: str | Path, run_id: int) -> dict[str, Any]:
         row = conn.execute(
             "SELECT r.run_id, r.inputs_json, r.seed, a.arm_id, a.name, a.saa_enabled, a.overrides_json, "
             "r.encounter_index, r.status, r.error, r.metrics_json "
-            "FROM runs r JOIN arms a USING (arm_id) WHERE r.run_id = ?", (int(run_id),)).fetchone()
+            "FROM runs r JOIN arms a USING (arm_id) WHERE r.run_id = ?",
+            (int(run_id),),
+        ).fetchone()
     finally:
         conn.close()
     if row is None:
@@ -487,9 +544,16 @@ def refly_spec(path: str | Path, run_id: int) -> dict[str, Any]:
     track = encounter_tracks(path, [int(row[7])]).get(int(row[7]))
     if track is not None:  # an encounter set: the intruder's track, stored once per encounter
         record["track"] = track
-    return {"run_id": row[0], "encounter_index": int(row[7]), "record": record, "arm": arm,
-            "seed": int(row[2]), "status": row[8], "error": row[9] or "",
-            "metrics": json.loads(row[10]) if row[10] else {}}
+    return {
+        "run_id": row[0],
+        "encounter_index": int(row[7]),
+        "record": record,
+        "arm": arm,
+        "seed": int(row[2]),
+        "status": row[8],
+        "error": row[9] or "",
+        "metrics": json.loads(row[10]) if row[10] else {},
+    }
 
 
 def encounter_tracks(path: str | Path, indices: Iterable[int] | None = None) -> dict[int, dict[str, Any]]:
@@ -497,14 +561,20 @@ def encounter_tracks(path: str | Path, indices: Iterable[int] | None = None) -> 
     empty for a sampled study or a store older than schema 3."""
     conn = _read_only(path)
     try:
-        if "encounter_tracks" not in {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type = "
-                                                                  "'table'")}:
+        if "encounter_tracks" not in {
+            r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")
+        }:
             return {}
         if indices is None:
             rows = conn.execute("SELECT encounter_index, track_json FROM encounter_tracks ORDER BY 1").fetchall()
         else:
-            rows = [r for i in indices for r in conn.execute(
-                "SELECT encounter_index, track_json FROM encounter_tracks WHERE encounter_index = ?", (int(i),))]
+            rows = [
+                r
+                for i in indices
+                for r in conn.execute(
+                    "SELECT encounter_index, track_json FROM encounter_tracks WHERE encounter_index = ?", (int(i),)
+                )
+            ]
     finally:
         conn.close()
     return {int(i): json.loads(t) for i, t in rows}
@@ -516,8 +586,11 @@ def encounter_records(path: str | Path) -> dict[int, dict[str, Any]]:
     tracks = encounter_tracks(path)
     if not tracks:
         return {}
-    rows = _fetch_read_only(path, "SELECT encounter_index, inputs_json FROM runs WHERE run_id IN (SELECT MIN(run_id) "
-                                  "FROM runs GROUP BY encounter_index) ORDER BY encounter_index")
+    rows = _fetch_read_only(
+        path,
+        "SELECT encounter_index, inputs_json FROM runs WHERE run_id IN (SELECT MIN(run_id) "
+        "FROM runs GROUP BY encounter_index) ORDER BY encounter_index",
+    )
     out = {}
     for index, inputs in rows:
         if int(index) in tracks:
@@ -525,14 +598,17 @@ def encounter_records(path: str | Path) -> dict[int, dict[str, Any]]:
     return out
 
 
-def worst_runs(path: str | Path, n: int = 10, arm: str | None = None,
-               saa_enabled: bool | None = None) -> list[dict[str, Any]]:
+def worst_runs(
+    path: str | Path, n: int = 10, arm: str | None = None, saa_enabled: bool | None = None
+) -> list[dict[str, Any]]:
     """Re-fly specs of the ``n`` successful runs with the smallest minimum separation (optionally of one arm, or
     only equipped / only unequipped arms with ``saa_enabled``)."""
     conn = _read_only(path)
     try:
-        sql = ("SELECT r.run_id FROM runs r JOIN arms a USING (arm_id) WHERE r.status = 'ok' "
-               "AND r.min_separation_m IS NOT NULL")
+        sql = (
+            "SELECT r.run_id FROM runs r JOIN arms a USING (arm_id) WHERE r.status = 'ok' "
+            "AND r.min_separation_m IS NOT NULL"
+        )
         args: list[Any] = []
         if arm is not None:
             sql += " AND a.name = ?"
@@ -552,8 +628,9 @@ def run_id_of(path: str | Path, encounter_index: int, arm_id: int) -> int | None
     """The run id of (encounter, arm), or None if that run is not stored."""
     conn = _read_only(path)
     try:
-        row = conn.execute("SELECT run_id FROM runs WHERE encounter_index = ? AND arm_id = ?",
-                           (int(encounter_index), int(arm_id))).fetchone()
+        row = conn.execute(
+            "SELECT run_id FROM runs WHERE encounter_index = ? AND arm_id = ?", (int(encounter_index), int(arm_id))
+        ).fetchone()
     finally:
         conn.close()
     return None if row is None else int(row[0])
@@ -566,8 +643,12 @@ def export(path: str | Path, csv: str | Path | None = None, parquet: str | Path 
     return df
 
 
-def write_frame(df: pd.DataFrame, csv: str | Path | None = None, parquet: str | Path | None = None,
-                inputs: Iterable[str | Path] = ()) -> None:
+def write_frame(
+    df: pd.DataFrame,
+    csv: str | Path | None = None,
+    parquet: str | Path | None = None,
+    inputs: Iterable[str | Path] = (),
+) -> None:
     """Write ``df`` to CSV and/or Parquet, each through a temporary file renamed into place; refuses (before
     writing anything) an output that is one of ``inputs`` or the other output."""
     from study.outputs import atomic_path, check_output

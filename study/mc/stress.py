@@ -39,8 +39,14 @@ REFERENCE = "paper"
 # The reference arm's value along each numeric dimension (the study's camera and Table 1), so that thresholds and
 # plots start from where the paper stands.
 REFERENCE_VALUES = {
-    "range": 150.0, "pixel noise": 0.5, "frame rate": 10.0, "latency": 0.0, "dropouts": 0.0, "false alarms": 0.0,
-    "detection range": math.inf, "latency (uncompensated)": 0.0,
+    "range": 150.0,
+    "pixel noise": 0.5,
+    "frame rate": 10.0,
+    "latency": 0.0,
+    "dropouts": 0.0,
+    "false alarms": 0.0,
+    "detection range": math.inf,
+    "latency (uncompensated)": 0.0,
 }
 
 
@@ -123,8 +129,7 @@ def verdicts(df: pd.DataFrame, axes: dict[str, Axis], confidence: float = 0.95) 
         if twin is None:  # same world as the reference: paired against it
             rr = row["risk_ratio"], row["risk_ratio_lo"], row["risk_ratio_hi"]
             common = events.index.intersection(ref_events.index)
-            vs_ref = paired_risk_ratio(events.loc[common].to_numpy(), ref_events.loc[common].to_numpy(),
-                                       confidence)
+            vs_ref = paired_risk_ratio(events.loc[common].to_numpy(), ref_events.loc[common].to_numpy(), confidence)
             if math.isnan(vs_ref.ratio):
                 worse = row["nmac_lo"] > summary.loc[ref_id, "nmac_hi"]
             else:
@@ -147,13 +152,26 @@ def verdicts(df: pd.DataFrame, axes: dict[str, Axis], confidence: float = 0.95) 
             verdict = "holds"
         name = str(row["arm"])
         axis = axes.get(name, Axis(name, name))
-        out.append(ArmVerdict(
-            arm_id=int(arm_id), arm=name, dimension=axis.dimension, value=name.removeprefix(f"{axis.dimension}: "),
-            value_number=axis.number, p_nmac=row["nmac_rate"], p_nmac_lo=row["nmac_lo"],
-            p_nmac_hi=row["nmac_hi"], rr_unequipped=rr[0], rr_unequipped_lo=rr_lo,
-            rr_unequipped_hi=rr_hi, rr_reference=vs_ref.ratio, rr_reference_lo=vs_ref.lo,
-            rr_reference_hi=vs_ref.hi, min_sep_p50_m=row["min_separation_m_p50"], verdict=verdict,
-        ))
+        out.append(
+            ArmVerdict(
+                arm_id=int(arm_id),
+                arm=name,
+                dimension=axis.dimension,
+                value=name.removeprefix(f"{axis.dimension}: "),
+                value_number=axis.number,
+                p_nmac=row["nmac_rate"],
+                p_nmac_lo=row["nmac_lo"],
+                p_nmac_hi=row["nmac_hi"],
+                rr_unequipped=rr[0],
+                rr_unequipped_lo=rr_lo,
+                rr_unequipped_hi=rr_hi,
+                rr_reference=vs_ref.ratio,
+                rr_reference_lo=vs_ref.lo,
+                rr_reference_hi=vs_ref.hi,
+                min_sep_p50_m=row["min_separation_m_p50"],
+                verdict=verdict,
+            )
+        )
     return out
 
 
@@ -194,8 +212,10 @@ def markdown_table(items: list[ArmVerdict]) -> str:
     def ci(v, lo, hi, digits=3):
         return "-" if math.isnan(v) else f"{v:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
 
-    lines = ["| arm | P(NMAC) [95 % CI] | risk ratio [95 % CI] | vs paper (paired) | miss p50 | verdict |",
-             "|---|---|---|---|---|---|"]
+    lines = [
+        "| arm | P(NMAC) [95 % CI] | risk ratio [95 % CI] | vs paper (paired) | miss p50 | verdict |",
+        "|---|---|---|---|---|---|",
+    ]
     for v in items:
         lines.append(
             f"| {v.arm} | {ci(v.p_nmac, v.p_nmac_lo, v.p_nmac_hi)} "

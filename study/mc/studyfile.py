@@ -24,7 +24,7 @@ from typing import Any
 from study.checks import integer_in, real_in
 from study.encounter.metrics import WELL_CLEAR_HORIZONTAL_M, WELL_CLEAR_VERTICAL_M
 from study.mc.distributions import Distribution, DistributionError, parse_distribution
-from study.world.vehicle import FlightModel
+from study.world.flight.vehicle import FlightModel
 
 ENCOUNTER_FIELDS = (
     "miss_horizontal_m",
@@ -39,8 +39,20 @@ ENCOUNTER_FIELDS = (
 HOST_FIELDS = ("aircraft", "position_ned_m", "heading_rad", "flight_path_rad", "airspeed_m_s")
 STUDY_FIELDS = ("name", "seed", "encounters", "duration_after_cpa_s", "non_threatening_fraction")
 FLIGHT_FIELDS = ("dynamics", "rejoin_tolerance_m")
-TOP_LEVEL = ("study", "host", "encounter", "non_threatening", "flight", "saa", "sensor", "autopilot", "intruder",
-             "atmosphere", "arm", "sweep")
+TOP_LEVEL = (
+    "study",
+    "host",
+    "encounter",
+    "non_threatening",
+    "flight",
+    "saa",
+    "sensor",
+    "autopilot",
+    "intruder",
+    "atmosphere",
+    "arm",
+    "sweep",
+)
 
 
 class StudyError(ValueError):
@@ -102,8 +114,9 @@ def _numeric_dist(source: str, table: str, key: str, spec: Any, low: float, high
     except DistributionError:
         raise StudyError(f"{_where(source, table, key)} must be numeric, got {spec!r}") from None
     if lo < low or hi > high:
-        raise StudyError(f"{_where(source, table, key)}: values may reach [{lo:g}, {hi:g}], outside the allowed "
-                         f"{low:g} .. {high:g}")
+        raise StudyError(
+            f"{_where(source, table, key)}: values may reach [{lo:g}, {hi:g}], outside the allowed {low:g} .. {high:g}"
+        )
     return d
 
 
@@ -135,16 +148,19 @@ def _parse_encounter(source: str, table: str, raw: dict, required: bool) -> dict
             out[key] = _aircraft_dist(source, table, key, spec)
         elif key == "intruder_airspeed_m_s" and isinstance(spec, dict) and "dist" not in spec:
             # one law per intruder aircraft type: {host_uav = {...}, c172p = {...}}
-            out[key] = {name: _numeric_dist(source, table, f"{key}.{name}", s, *_RANGES[key]) for name, s in
-                        spec.items()}
+            out[key] = {
+                name: _numeric_dist(source, table, f"{key}.{name}", s, *_RANGES[key]) for name, s in spec.items()
+            }
         else:
             out[key] = _numeric_dist(source, table, key, spec, *_RANGES[key])
     if required:
         if ("relative_heading_rad" in out) == ("approach_bearing_rad" in out):
-            raise StudyError(f"{_where(source, table)}: give exactly one of relative_heading_rad and "
-                             "approach_bearing_rad")
-        missing = [k for k in ENCOUNTER_FIELDS if k not in out and k not in ("relative_heading_rad",
-                                                                             "approach_bearing_rad")]
+            raise StudyError(
+                f"{_where(source, table)}: give exactly one of relative_heading_rad and approach_bearing_rad"
+            )
+        missing = [
+            k for k in ENCOUNTER_FIELDS if k not in out and k not in ("relative_heading_rad", "approach_bearing_rad")
+        ]
         if missing:
             raise StudyError(f"{_where(source, table)}: missing field(s) {missing}")
     return out
@@ -156,8 +172,10 @@ def _check_per_type_speeds(source: str, encounter: dict[str, Any]) -> None:
         names = encounter["intruder_aircraft"].support()
         missing = sorted(set(names) - set(speeds))
         if missing:
-            raise StudyError(f"{_where(source, 'encounter', 'intruder_airspeed_m_s')}: no airspeed law for "
-                             f"intruder aircraft {missing}")
+            raise StudyError(
+                f"{_where(source, 'encounter', 'intruder_airspeed_m_s')}: no airspeed law for "
+                f"intruder aircraft {missing}"
+            )
 
 
 def _parse_host(source: str, raw: dict) -> dict[str, Any]:
@@ -170,11 +188,11 @@ def _parse_host(source: str, raw: dict) -> dict[str, Any]:
         raise StudyError(f"{_where(source, 'host', 'position_ned_m')} must be a list [north, east, down] in metres")
     return {
         "aircraft": _aircraft_dist(source, "host", "aircraft", raw["aircraft"]),
-        "position_ned_m": [_numeric_dist(source, "host", f"position_ned_m[{k}]", p, -1e5, 1e5)
-                           for k, p in enumerate(pos)],
+        "position_ned_m": [
+            _numeric_dist(source, "host", f"position_ned_m[{k}]", p, -1e5, 1e5) for k, p in enumerate(pos)
+        ],
         "heading_rad": _numeric_dist(source, "host", "heading_rad", raw["heading_rad"], -2 * math.pi, 2 * math.pi),
-        "flight_path_rad": _numeric_dist(source, "host", "flight_path_rad", raw.get("flight_path_rad", 0.0),
-                                         -0.5, 0.5),
+        "flight_path_rad": _numeric_dist(source, "host", "flight_path_rad", raw.get("flight_path_rad", 0.0), -0.5, 0.5),
         "airspeed_m_s": _numeric_dist(source, "host", "airspeed_m_s", raw["airspeed_m_s"], 1.0, 150.0),
     }
 
@@ -211,8 +229,9 @@ def parse_study(source: str, text: str) -> Study:
         return parse_encounter_study(source, text, data)
     _check_keys(source, "<top level>", data, TOP_LEVEL)
     if not isinstance(data.get("study"), dict):
-        raise StudyError(f"{source}: missing table [study] (a sampled study) or [encounters] (an encounter set, "
-                         "docs/monte-carlo.md)")
+        raise StudyError(
+            f"{source}: missing table [study] (a sampled study) or [encounters] (an encounter set, docs/monte-carlo.md)"
+        )
     for table in ("host", "encounter"):
         if not isinstance(data.get(table), dict):
             raise StudyError(f"{source}: missing table [{table}]")
@@ -224,8 +243,9 @@ def parse_study(source: str, text: str) -> Study:
     seed = int(_number(source, "study", "seed", st["seed"], 0, 2**63 - 1, integer=True))
     n = int(_number(source, "study", "encounters", st["encounters"], 1, 10_000_000, integer=True))
     after = float(_number(source, "study", "duration_after_cpa_s", st.get("duration_after_cpa_s", 20.0), 0.0, 600.0))
-    frac = float(_number(source, "study", "non_threatening_fraction", st.get("non_threatening_fraction", 0.0),
-                         0.0, 1.0))
+    frac = float(
+        _number(source, "study", "non_threatening_fraction", st.get("non_threatening_fraction", 0.0), 0.0, 1.0)
+    )
     name = st.get("name", Path(source).stem)
     if not isinstance(name, str):
         raise StudyError(f"{_where(source, 'study', 'name')} must be a string")
@@ -260,14 +280,30 @@ def parse_study(source: str, text: str) -> Study:
     _check_flyable_arms(source, dynamics, arms, encounter, non_threatening)
     _check_aircraft_and_rates(source, host, encounter, non_threatening, arms, dynamics)
     return Study(
-        source=source, text=text, data=data, name=name, seed=seed, n_encounters=n, duration_after_cpa_s=after,
-        non_threatening_fraction=frac, host=host, encounter=encounter, non_threatening=non_threatening,
-        dynamics=dynamics, rejoin_tolerance_m=rejoin, arms=arms,
+        source=source,
+        text=text,
+        data=data,
+        name=name,
+        seed=seed,
+        n_encounters=n,
+        duration_after_cpa_s=after,
+        non_threatening_fraction=frac,
+        host=host,
+        encounter=encounter,
+        non_threatening=non_threatening,
+        dynamics=dynamics,
+        rejoin_tolerance_m=rejoin,
+        arms=arms,
     )
 
 
-def _check_flyable_arms(source: str, dynamics: FlightModel, arms: list[dict[str, Any]], encounter: dict[str, Any],
-                        non_threatening: dict[str, Any]) -> None:
+def _check_flyable_arms(
+    source: str,
+    dynamics: FlightModel,
+    arms: list[dict[str, Any]],
+    encounter: dict[str, Any],
+    non_threatening: dict[str, Any],
+) -> None:
     """Every arm, with every intruder model it may be sampled with, under the rules its flights will be built with
     (``study.encounter.flyable``; ``study.encounter.scenario.check_flyable`` applies the same to each scenario)."""
     from study.encounter.flyable import problem
@@ -288,27 +324,34 @@ def _check_flyable_arms(source: str, dynamics: FlightModel, arms: list[dict[str,
 PHYSICS_RATE_HZ = 120.0  # what study.mc.flight flies every encounter at
 
 
-def _check_aircraft_and_rates(source: str, host: dict[str, Any], encounter: dict[str, Any],
-                              non_threatening: dict[str, Any], arms: list[dict[str, Any]], dynamics: str) -> None:
+def _check_aircraft_and_rates(
+    source: str,
+    host: dict[str, Any],
+    encounter: dict[str, Any],
+    non_threatening: dict[str, Any],
+    arms: list[dict[str, Any]],
+    dynamics: str,
+) -> None:
     """Before the first run: every aircraft name is a supported one, every airspeed it may be sampled at trims
-    (JSBSim; ``study.world.trim_envelope``, at the altitudes its start may take) and every frame rate (base
+    (JSBSim; ``study.world.flight.trim_envelope``, at the altitudes its start may take) and every frame rate (base
     ``[sensor]`` and each arm's) divides the physics rate (``study.encounter.clock``)."""
     from study.encounter.clock import check_frame_rate
-    from study.world.aircraft_registry import check_aircraft
-    from study.world.trim_envelope import check_trimmable
+    from study.world.flight.aircraft_registry import check_aircraft
+    from study.world.flight.trim_envelope import check_trimmable
 
     try:
         hosts = [check_aircraft(a, f"{_where(source, 'host', 'aircraft')}") for a in host["aircraft"].support()]
         intruders: set[str] = set()
         for table, laws in (("encounter", encounter), ("non_threatening", non_threatening)):
             if "intruder_aircraft" in laws:
-                intruders |= {check_aircraft(a, _where(source, table, "intruder_aircraft"))
-                              for a in laws["intruder_aircraft"].support()}
+                intruders |= {
+                    check_aircraft(a, _where(source, table, "intruder_aircraft"))
+                    for a in laws["intruder_aircraft"].support()
+                }
         for arm in arms:
             rate = arm["overrides"].get("sensor.frame_rate_hz")
             if rate is not None:
-                check_frame_rate(PHYSICS_RATE_HZ, float(rate), f"{source}: arm {arm['name']!r}",
-                                 "sensor.frame_rate_hz")
+                check_frame_rate(PHYSICS_RATE_HZ, float(rate), f"{source}: arm {arm['name']!r}", "sensor.frame_rate_hz")
         if dynamics != "jsbsim":
             return
         z_lo, z_hi = host["position_ned_m"][2].bounds()

@@ -106,8 +106,9 @@ def run_quantities(res, camera) -> dict:
     )
 
 
-def fly(study: EncounterStudy, options: dict[str, dict], start: int, n: int, out: Path | None,
-        log=sys.stderr) -> pd.DataFrame:
+def fly(
+    study: EncounterStudy, options: dict[str, dict], start: int, n: int, out: Path | None, log=sys.stderr
+) -> pd.DataFrame:
     encounters = encounters_of(study, start + n)[start:]
     rows = []
     t0 = time.perf_counter()
@@ -116,18 +117,33 @@ def fly(study: EncounterStudy, options: dict[str, dict], start: int, n: int, out
         scenario, track = encounter_scenario(study.base, enc, i)
         camera = scenario.sensor.camera()
         for arm in study.arms:
-            row = {"encounter": i, "arm": arm.name, "intruder_model": scenario.intruder.aircraft,
-                   **{k: getattr(enc, k) for k in ("tca_s", "hmd_m", "vmd_m", "relative_heading_rad", "weight",
-                                                    "flux_weight_m_s")}}
+            row = {
+                "encounter": i,
+                "arm": arm.name,
+                "intruder_model": scenario.intruder.aircraft,
+                **{
+                    k: getattr(enc, k)
+                    for k in ("tca_s", "hmd_m", "vmd_m", "relative_heading_rad", "weight", "flux_weight_m_s")
+                },
+            }
             try:
-                res = run_encounter(arm.apply(scenario), intruder_track=track,
-                                    logic_options=options.get(arm.name) or None)
+                res = run_encounter(
+                    arm.apply(scenario), intruder_track=track, logic_options=options.get(arm.name) or None
+                )
                 m = res.metrics
-                row.update(outcome=str(m.outcome), failed=res.failure is not None, nmac=bool(m.nmac),
-                           lowc=bool(m.lowc), min_separation_m=m.min_separation_m,
-                           horizontal_sep_m=m.horizontal_sep_m, vertical_sep_m=m.vertical_sep_m,
-                           in_view=bool(np.any(np.isfinite(res.log.detection_px[:, 0]))),
-                           maneuvered=bool(m.maneuvered), wall_s=res.wall_time_s, **run_quantities(res, camera))
+                row.update(
+                    outcome=str(m.outcome),
+                    failed=res.failure is not None,
+                    nmac=bool(m.nmac),
+                    lowc=bool(m.lowc),
+                    min_separation_m=m.min_separation_m,
+                    horizontal_sep_m=m.horizontal_sep_m,
+                    vertical_sep_m=m.vertical_sep_m,
+                    in_view=bool(np.any(np.isfinite(res.log.detection_px[:, 0]))),
+                    maneuvered=bool(m.maneuvered),
+                    wall_s=res.wall_time_s,
+                    **run_quantities(res, camera),
+                )
             except SAAStudyError as exc:
                 row.update(outcome="error", failed=True, error=str(exc)[:200])
             rows.append(row)
@@ -144,8 +160,9 @@ def _pivot(ok: pd.DataFrame, col: str, encs, arms) -> np.ndarray:
     return ok.pivot(index="encounter", columns="arm", values=col).loc[encs, arms].to_numpy(float)
 
 
-def evaluate(results: pd.DataFrame, subset: str = "all", seed: int = 0,
-             replicates: int = BOOTSTRAP_REPLICATES) -> pd.DataFrame:
+def evaluate(
+    results: pd.DataFrame, subset: str = "all", seed: int = 0, replicates: int = BOOTSTRAP_REPLICATES
+) -> pd.DataFrame:
     """Per arm on ``subset`` ("all", "view_10s" or "fov_10s"): n, ESS, failed, weighted P(NMAC), the risk ratios against
     unequipped and against the fixed-turn baseline, induced-NMAC and false-manoeuvre rates (all with 95 % paired
     bootstrap intervals over encounters, one resample shared by all arms and metrics:
@@ -180,17 +197,36 @@ def evaluate(results: pd.DataFrame, subset: str = "all", seed: int = 0,
     for a, arm in enumerate(arms):
         runs = results[(results["arm"] == arm)]
         nm, ind, fm = s["nmac"][a], s["induced"][a], s["false_man"][a]
-        row = {"arm": arm, "subset": subset, "n": int(encs.size), "ess": effective_sample_size(w),
-               "failed": int(runs["failed"].astype(bool).sum()), "nmac_count": nm["count"],
-               "p_nmac": nm["rate"], "p_nmac_lo": nm["lo"], "p_nmac_hi": nm["hi"],
-               "rr": nm["ratio"], "rr_lo": nm["ratio_lo"], "rr_hi": nm["ratio_hi"]}
+        row = {
+            "arm": arm,
+            "subset": subset,
+            "n": int(encs.size),
+            "ess": effective_sample_size(w),
+            "failed": int(runs["failed"].astype(bool).sum()),
+            "nmac_count": nm["count"],
+            "p_nmac": nm["rate"],
+            "p_nmac_lo": nm["lo"],
+            "p_nmac_hi": nm["hi"],
+            "rr": nm["ratio"],
+            "rr_lo": nm["ratio_lo"],
+            "rr_hi": nm["ratio_hi"],
+        }
         if "nmac_vs_fixed" in s and arm != FIXED_TURN:
             f = s["nmac_vs_fixed"][a]
             row["rr_fixed"], row["rr_fixed_lo"], row["rr_fixed_hi"] = f["ratio"], f["ratio_lo"], f["ratio_hi"]
-        row.update(induced_count=ind["count"], p_induced=ind["rate"], p_induced_lo=ind["lo"], p_induced_hi=ind["hi"],
-                   false_man_k=fm["count"], false_man_n=int((~threat).sum()), p_false_man=fm["rate"],
-                   p_false_man_lo=fm["lo"], p_false_man_hi=fm["hi"],
-                   false_man_wc_k=int((man[:, a] * ~threat_wc).sum()), false_man_wc_n=int((~threat_wc).sum()))
+        row.update(
+            induced_count=ind["count"],
+            p_induced=ind["rate"],
+            p_induced_lo=ind["lo"],
+            p_induced_hi=ind["hi"],
+            false_man_k=fm["count"],
+            false_man_n=int((~threat).sum()),
+            p_false_man=fm["rate"],
+            p_false_man_lo=fm["lo"],
+            p_false_man_hi=fm["hi"],
+            false_man_wc_k=int((man[:, a] * ~threat_wc).sum()),
+            false_man_wc_n=int((~threat_wc).sum()),
+        )
         for col in ("max_cross_track_m", "rms_cross_track_m", "time_off_path_s"):
             row[col] = float(np.average(_pivot(ok, col, encs, arms)[:, a], weights=w))
         rows.append(row)
@@ -205,8 +241,10 @@ def _ci(p, lo, hi, digits=3) -> str:
 
 def markdown(table: pd.DataFrame) -> str:
     """The docs table of one subset."""
-    head = ("| arm | n (ESS) | failed | P(NMAC) | NMAC count | RR vs unequipped | RR vs fixed turn | induced NMAC "
-            "(count) | false manoeuvre (k/n) | false man. well clear | max / RMS cross-track (m) | time off path (s) |")
+    head = (
+        "| arm | n (ESS) | failed | P(NMAC) | NMAC count | RR vs unequipped | RR vs fixed turn | induced NMAC "
+        "(count) | false manoeuvre (k/n) | false man. well clear | max / RMS cross-track (m) | time off path (s) |"
+    )
     lines = [head, "|" + "---|" * 12]
     for _, r in table.iterrows():
         fixed = _ci(r.get("rr_fixed"), r.get("rr_fixed_lo"), r.get("rr_fixed_hi"), 2) if "rr_fixed" in r else "-"

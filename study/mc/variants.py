@@ -31,8 +31,10 @@ def table(df: pd.DataFrame) -> str:
     nmac = threat.pivot_table(index="encounter_index", columns="arm_name", values="nmac", aggfunc="first")
     nmac = nmac.astype(bool)
     switches = threat.groupby("arm_name")["n_switches"].median()
-    head = ("| arm | P(NMAC) | RR vs unequipped | paired RR vs fixed turn | induced NMAC | false manoeuvre |"
-            " path deviation p50 (m) | switches p50 |")
+    head = (
+        "| arm | P(NMAC) | RR vs unequipped | paired RR vs fixed turn | induced NMAC | false manoeuvre |"
+        " path deviation p50 (m) | switches p50 |"
+    )
     lines = [head, "|---|---|---|---|---|---|---|---|"]
     unequipped = nmac["unequipped"]
     for _, row in summary.iterrows():

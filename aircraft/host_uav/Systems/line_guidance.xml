@@ -1,9 +1,9 @@
 <?xml version="1.0"?>
 <!--
-  Straight-line guidance of host_uav inside JSBSim: the carrot-chasing law of study/world/guidance.py
+  Straight-line guidance of host_uav inside JSBSim: the carrot-chasing law of study/world/flight/guidance.py
   (PathFollower.command on a StraightPath), writing the rate autopilot's commands. It flies the host's planned
   path while the SAA is inactive and holds an intruder's line; Python only switches it on and off and writes the
-  line once (study/world/line_guidance.py), instead of computing the law at 10 Hz. The law, as in guidance.py:
+  line once (study/world/flight/line_guidance.py), instead of computing the law at 10 Hz. The law, as in guidance.py:
 
     carrot     c = p0 + (s + L) d,  s = (p - p0) . d,  L = max(L_min, |v| lookahead_s)
     course     chi_d = atan2(c_e - p_e, c_n - p_n),   chi = atan2(v_e, v_n)
