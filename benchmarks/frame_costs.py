@@ -20,7 +20,8 @@ import time
 
 from study.encounter import engine
 from study.encounter.scenario import load_scenario
-from study.world.flight import aircraft, guidance, sensor
+from study.world.flight import aircraft, guidance
+from study.world.sensing import sensor
 
 _clock = time.thread_time_ns
 _spent: collections.Counter = collections.Counter()
