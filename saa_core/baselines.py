@@ -33,18 +33,15 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from saa_core.camera import PinholeCamera
 from saa_core.controllers import saturate
 from saa_core.estimator import BearingEstimate
-from saa_core.kinematics import interaction_matrices
+from saa_core.kinematics import line_of_sight_rate
 from saa_core.params import SAAParams
-from saa_core.supervisor import Command, IntruderTrack, Mode, validate_step_inputs
-from saa_core.types import Bearing, OwnState
+from saa_core.supervisor import Decision, Mode, StepInputs, TrackingLogic
+from saa_core.types import Bearing, OwnState, floats
 
 _TIME_SLACK_S = 1e-9  # k * 0.1 s sums are not exact; 25 frames must count as 2.5 s
-_MAX_ABS_ELEVATION_RAD = math.radians(89.0)
 
 
 def envelope_trigger_time_s(params: SAAParams) -> float:
@@ -61,58 +58,37 @@ def _non_negative(name: str, value) -> float:
     return x
 
 
-class _TrackRule:
-    """The frame loop both baselines share: validate, track, loss -> DONE, persistence -> ``_decide``."""
+class _TrackRule(TrackingLogic):
+    """The frame of ``supervisor.TrackingLogic``; persistence, then ``_rule`` decides. ``waypoint_ned_m`` and
+    ``range_m`` are checked, unused."""
 
     def __init__(self, params: SAAParams, camera: PinholeCamera, persist_s: float | None) -> None:
-        self.params = params
-        self.camera = camera
+        super().__init__(params, camera)
         self.persist_s = envelope_trigger_time_s(params) if persist_s is None else _non_negative("persist_s", persist_s)
-        self._track = IntruderTrack(params, camera)
-        self._mode = Mode.IDLE
-        self._t_first_s = math.nan
+        self._t_first_s = math.nan  # when the current track started
 
-    @property
-    def mode(self) -> Mode:
-        return self._mode
+    def _observe(self, t_s: float, est: BearingEstimate, bearing: Bearing | None, own: OwnState) -> bool:
+        if math.isnan(self._t_first_s):
+            self._t_first_s = t_s
+        return False
+
+    def _forget(self) -> None:
+        self._t_first_s = math.nan
+        self._reset_decision()
 
     def _reset_decision(self) -> None:
         """Forget per-track decisions (called when a track ends)."""
 
-    def _decide(self, t_s: float, est: BearingEstimate, own: OwnState) -> tuple[Mode, float]:
+    def _rule(self, t_s: float, est: BearingEstimate, own: OwnState) -> tuple[Mode, float]:
         """``(mode, yaw_rate_rad_s)`` for a persisted track; the rate is ignored unless mode is AVOID."""
         raise NotImplementedError
 
-    def step(
-        self, t_s: float, bearing: Bearing | None, own: OwnState, waypoint_ned_m, range_m: float | None = None
-    ) -> Command:
-        """One frame; the contract is ``saa_core.logic``'s. ``waypoint_ned_m`` and ``range_m`` are checked, unused."""
-        validate_step_inputs(t_s, waypoint_ned_m, range_m, self.params)
-        if self._mode is Mode.DONE:
-            self._mode = Mode.IDLE
-        new_track = not self._track.estimator.tracking
-        est, lost = self._track.update(t_s, bearing, own, range_m)
-        if est is None:
-            self._mode = Mode.IDLE
-            return self._track.command(t_s, Mode.IDLE)
-        if new_track:
-            self._t_first_s = t_s
-        telemetry = dict(q=est.q, q_dot=est.q_dot)
-        if lost:
-            cmd = self._track.command(t_s, Mode.DONE, consecutive_misses=est.consecutive_misses, **telemetry)
-            self._track.drop()
-            self._reset_decision()
-            self._mode = Mode.DONE
-            return cmd
+    def _decide(self, t_s: float, est: BearingEstimate, own: OwnState, inputs: StepInputs) -> Decision:
+        telemetry = {"q": est.q, "q_dot": est.q_dot}
         if t_s - self._t_first_s < self.persist_s - _TIME_SLACK_S:
-            self._mode = Mode.MONITOR
-            return self._track.command(t_s, Mode.MONITOR, **telemetry)
-        mode, yaw_rate = self._decide(t_s, est, own)
-        self._mode = mode
-        if mode is not Mode.AVOID:
-            return self._track.command(t_s, mode, **telemetry)
-        rates = saturate(0.0, yaw_rate, self.params)
-        return self._track.flying(t_s, mode, rates, **telemetry)
+            return Decision(Mode.MONITOR, None, telemetry)
+        mode, yaw_rate = self._rule(t_s, est, own)
+        return Decision(mode, saturate(0.0, yaw_rate, self.params) if mode is Mode.AVOID else None, telemetry)
 
 
 class FixedTurnRule(_TrackRule):
@@ -125,17 +101,10 @@ class FixedTurnRule(_TrackRule):
     def _reset_decision(self) -> None:
         self._turn_sign = 0.0
 
-    def _decide(self, t_s: float, est: BearingEstimate, own: OwnState) -> tuple[Mode, float]:
+    def _rule(self, t_s: float, est: BearingEstimate, own: OwnState) -> tuple[Mode, float]:
         if self._turn_sign == 0.0:
-            self._turn_sign = -1.0 if est.q[0] > 0.0 else 1.0  # away from it; dead ahead -> right
+            self._turn_sign = -1.0 if est.azimuth_rad > 0.0 else 1.0  # away from it; dead ahead -> right
         return Mode.AVOID, self._turn_sign * self.params.yaw_rate_limit_rad_s
-
-
-def line_of_sight_rate(est: BearingEstimate, own: OwnState) -> np.ndarray:
-    """``u = q_dot - L_w(q) [q, r]`` (rad/s): the bearing rate not caused by the host's own rotation."""
-    el = float(np.clip(est.q[1], -_MAX_ABS_ELEVATION_RAD, _MAX_ABS_ELEVATION_RAD))
-    _, l_w = interaction_matrices(float(est.q[0]), el)
-    return est.q_dot - l_w @ np.asarray(own.body_rates_rad_s, dtype=float)[1:3]
 
 
 class ConstantBearingRule(_TrackRule):
@@ -165,12 +134,17 @@ class ConstantBearingRule(_TrackRule):
     def _reset_decision(self) -> None:
         self._side = 0.0
 
-    def _decide(self, t_s: float, est: BearingEstimate, own: OwnState) -> tuple[Mode, float]:
-        u = float(np.hypot(*line_of_sight_rate(est, own)))
+    def _rule(self, t_s: float, est: BearingEstimate, own: OwnState) -> tuple[Mode, float]:
+        _, q_rate, r_rate = floats(own.body_rates_rad_s)
+        u = math.hypot(
+            *line_of_sight_rate(
+                est.azimuth_rad, est.elevation_rad, est.azimuth_rate_rad_s, est.elevation_rate_rad_s, q_rate, r_rate
+            )
+        )
         if self._side == 0.0 and u < self.bearing_rate_threshold_rad_s:
-            self._side = 1.0 if est.q[0] > 0.0 else -1.0  # dead ahead -> push it left, i.e. turn right
+            self._side = 1.0 if est.azimuth_rad > 0.0 else -1.0  # dead ahead -> push it left, i.e. turn right
         elif self._side != 0.0 and u > self.release_rate_rad_s:
             self._side = 0.0
         if self._side == 0.0:
             return Mode.MONITOR, 0.0
-        return Mode.AVOID, self.gain_1_s * (float(est.q[0]) - self._side * self.target_azimuth_rad)
+        return Mode.AVOID, self.gain_1_s * (est.azimuth_rad - self._side * self.target_azimuth_rad)

@@ -35,7 +35,7 @@ estimator's de/dt. ``range_m=None`` is the paper's ``d_min`` and leaves every nu
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -48,8 +48,7 @@ from saa_core.params import SAAParams
 _MAX_MATRIX_ANGLE_RAD = math.radians(80.0)
 
 
-@dataclass(frozen=True)
-class RateCommand:
+class RateCommand(NamedTuple):
     """Commanded body rates after saturation; ``saturated`` says whether a limit was hit."""
 
     pitch_rate_rad_s: float
@@ -74,15 +73,10 @@ def _clamped_trig(az: float, el: float) -> tuple[float, float, float, float]:
 
 def saturate(pitch_rate_rad_s: float, yaw_rate_rad_s: float, params: SAAParams) -> RateCommand:
     """Clip each rate to its limit (per axis, as an autopilot's rate loops would)."""
-    q, r, hit = saturated(pitch_rate_rad_s, yaw_rate_rad_s, params.pitch_rate_limit_rad_s, params.yaw_rate_limit_rad_s)
-    return RateCommand(q, r, saturated=hit)
-
-
-def saturated(pitch_rate_rad_s: float, yaw_rate_rad_s: float, q_lim: float, r_lim: float) -> tuple[float, float, bool]:
-    """``saturate`` as ``(pitch, yaw, saturated)``, without the record (the supervisor's per-frame form)."""
+    q_lim, r_lim = params.pitch_rate_limit_rad_s, params.yaw_rate_limit_rad_s
     q = float(min(max(pitch_rate_rad_s, -q_lim), q_lim))
     r = float(min(max(yaw_rate_rad_s, -r_lim), r_lim))
-    return q, r, q != pitch_rate_rad_s or r != yaw_rate_rad_s
+    return RateCommand(q, r, q != pitch_rate_rad_s or r != yaw_rate_rad_s)
 
 
 def design_range_m(params: SAAParams, range_m: float | None = None) -> float:

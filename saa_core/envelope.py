@@ -28,19 +28,9 @@ junction, so the nearest forward point is the junction on the query's side.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
-
-
-def _vector2(name: str, value) -> np.ndarray:
-    arr = np.array(value, dtype=float)
-    if arr.shape != (2,):
-        raise ValueError(f"{name} must have shape (2,), got {arr.shape}")
-    if not np.isfinite(arr).all():
-        raise ValueError(f"{name} must be finite, got {arr!r}")
-    arr.flags.writeable = False
-    return arr
 
 
 def _positive(name: str, value: float, allow_zero: bool = False) -> float:
@@ -96,66 +86,72 @@ def _nearest_on_ellipse_first_quadrant(a: float, b: float, y0: float, y1: float)
     return a, 0.0
 
 
-@dataclass(frozen=True, eq=False)
-class EnvelopeShape:
-    """One snapshot of ``L``: circle ``O`` and, if ``ellipse_active``, the forward half-ellipse ``S``.
+class Location(NamedTuple):
+    """Where a point lies relative to ``L``: the nearest point of its boundary, membership, distance (rad)."""
 
-    The local axes, ``a`` and the centre as floats are derived once, at construction; the per-frame queries
-    (``contains_xy``, ``nearest_boundary_xy``) work on floats.
+    nearest_azimuth_rad: float
+    nearest_elevation_rad: float
+    inside: bool  # the point is in L (a closed set)
+    distance_rad: float  # from the point to the nearest boundary point
+
+    @property
+    def nearest_rad(self) -> np.ndarray:
+        """The nearest boundary point as a (2,) array (for the forward direction: the paper's q_n)."""
+        return np.array((self.nearest_azimuth_rad, self.nearest_elevation_rad))
+
+    @property
+    def signed_distance_rad(self) -> float:
+        """Distance to the boundary, negative inside ``L``."""
+        return -self.distance_rad if self.inside else self.distance_rad
+
+
+def _pair(name: str, value) -> tuple[float, float]:
+    """``value`` as two finite floats; a ValueError naming ``name`` otherwise."""
+    try:
+        x, y = value
+        x, y = float(x), float(y)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a pair of floats, got {value!r}") from None
+    if not math.isfinite(x + y):  # a NaN or inf in either survives the sum
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return x, y
+
+
+class EnvelopeShape:
+    """One snapshot of ``L`` (read only): circle ``O`` and, if ``ellipse_active``, the forward half-ellipse ``S``.
+
+    The queries are ``locate`` (nearest boundary point, membership and distance of a point: what the supervisor
+    asks of the forward direction every frame) and ``contains`` (membership only). The local axes and ``a`` are
+    derived once, at construction.
     """
 
-    centre_rad: np.ndarray  # (2,) the intruder bearing q = [azimuth, elevation]
-    radius_rad: float  # r, also the semi-minor axis b of S
-    q_dot_rad_s: np.ndarray = field(default_factory=lambda: np.zeros(2))  # (2,) bearing rate
-    alpha_s: float = 0.0  # look-ahead time in a = r (1 + alpha |q_dot|)
-    ellipse_active: bool = False  # decided by the caller (|q_dot| > eps_1)
+    __slots__ = ("_q0", "_q1", "_d0", "_d1", "radius_rad", "alpha_s", "ellipse_active", "_a", "_cos", "_sin")
 
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "centre_rad", _vector2("centre_rad", self.centre_rad))
-        object.__setattr__(self, "q_dot_rad_s", _vector2("q_dot_rad_s", self.q_dot_rad_s))
-        object.__setattr__(self, "radius_rad", _positive("radius_rad", self.radius_rad))
-        object.__setattr__(self, "alpha_s", _positive("alpha_s", self.alpha_s, allow_zero=True))
-        object.__setattr__(self, "ellipse_active", bool(self.ellipse_active))
-        q0, q1 = self.centre_rad.tolist()
-        d0, d1 = self.q_dot_rad_s.tolist()
-        self._derive(q0, q1, d0, d1, math.hypot(d0, d1))
-
-    @classmethod
-    def _checked(
-        cls,
-        q0: float,
-        q1: float,
-        radius_rad: float,
-        d0: float,
-        d1: float,
-        alpha_s: float,
-        ellipse_active: bool,
-        speed_rad_s: float,
-    ) -> EnvelopeShape:
-        """The shape from values ``DynamicEnvelope`` has already validated (no copies, no checks). ``centre_rad``
-        and ``q_dot_rad_s`` are built on first use (``__getattr__``): the supervisor's frames never read them."""
-        shape = object.__new__(cls)
-        # the instance dict written at once (frozen: no __setattr__), as saa_core.types.frozen_record does
-        shape.__dict__.update(radius_rad=radius_rad, alpha_s=alpha_s, ellipse_active=ellipse_active, _d0=d0, _d1=d1)
-        shape._derive(q0, q1, d0, d1, speed_rad_s)
-        return shape
-
-    def __getattr__(self, name: str):
-        # Only called for a missing attribute: the two arrays of a ``_checked`` shape, made once when first read.
-        d = self.__dict__
-        if name in ("centre_rad", "q_dot_rad_s") and "_d0" in d:
-            centre, q_dot = np.array((d["_q0"], d["_q1"])), np.array((d["_d0"], d["_d1"]))
-            centre.flags.writeable = q_dot.flags.writeable = False
-            d.update(centre_rad=centre, q_dot_rad_s=q_dot)
-            return d[name]
-        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
-
-    def _derive(self, q0: float, q1: float, d0: float, d1: float, speed_rad_s: float) -> None:
+    def __init__(
+        self, centre_rad, radius_rad: float, q_dot_rad_s=(0.0, 0.0), alpha_s: float = 0.0, ellipse_active=False
+    ):
+        """``centre_rad``: the intruder bearing q = (azimuth, elevation); ``radius_rad``: r, also the semi-minor
+        axis b of S; ``q_dot_rad_s``: the bearing rate; ``alpha_s``: the look-ahead time in
+        ``a = r (1 + alpha |q_dot|)``; ``ellipse_active``: decided by the caller (``|q_dot| > eps_1``)."""
+        self._q0, self._q1 = _pair("centre_rad", centre_rad)
+        d0, d1 = self._d0, self._d1 = _pair("q_dot_rad_s", q_dot_rad_s)
+        r = self.radius_rad = _positive("radius_rad", radius_rad)
+        self.alpha_s = _positive("alpha_s", alpha_s, allow_zero=True)
+        self.ellipse_active = bool(ellipse_active)
+        self._a = r * (1.0 + self.alpha_s * math.hypot(d0, d1)) if self.ellipse_active else r
         # By angle rather than q_dot / |q_dot|, which is not a unit vector when |q_dot| is denormal.
         heading = math.atan2(d1, d0)
-        r = self.radius_rad
-        a = r * (1.0 + self.alpha_s * speed_rad_s) if self.ellipse_active else r
-        self.__dict__.update(_q0=q0, _q1=q1, _cos=math.cos(heading), _sin=math.sin(heading), _a=a)
+        self._cos, self._sin = math.cos(heading), math.sin(heading)
+
+    @property
+    def centre_rad(self) -> np.ndarray:
+        """(2,) the intruder bearing q = [azimuth, elevation]."""
+        return np.array((self._q0, self._q1))
+
+    @property
+    def q_dot_rad_s(self) -> np.ndarray:
+        """(2,) the bearing rate the half-ellipse is aligned with."""
+        return np.array((self._d0, self._d1))
 
     @property
     def semi_major_rad(self) -> float:
@@ -182,18 +178,26 @@ class EnvelopeShape:
         c, s = self._cos, self._sin
         return c * dx + s * dy, -s * dx + c * dy
 
-    def contains_xy(self, x: float, y: float) -> bool:
-        """Membership of ``L`` (closed set) of the point ``(x, y)``, floats (not checked)."""
-        s, t = self._local(x, y)
+    def _contains_local(self, s: float, t: float) -> bool:
         r, a = self.radius_rad, self._a
         if s * s + t * t <= r * r:
             return True
         return a > r and s >= 0.0 and (s / a) ** 2 + (t / r) ** 2 <= 1.0
 
     def contains(self, point) -> bool:
-        """Membership of ``L`` (closed set)."""
-        x, y = _vector2("point", point).tolist()
-        return self.contains_xy(x, y)
+        """Membership of ``L`` (closed set) of ``point`` = (azimuth, elevation)."""
+        return self._contains_local(*self._local(*_pair("point", point)))
+
+    def locate(self, point=(0.0, 0.0)) -> Location:
+        """Nearest boundary point of ``L`` to ``point`` (default: the forward direction, giving q_n), whether ``L``
+        contains ``point``, and their distance."""
+        x, y = _pair("point", point)
+        s, t = self._local(x, y)
+        inside = self._contains_local(s, t)
+        s, t = self._nearest_local(s, t)
+        c, sn = self._cos, self._sin
+        nx, ny = self._q0 + c * s - sn * t, self._q1 + sn * s + c * t
+        return Location(nx, ny, inside, math.hypot(nx - x, ny - y))
 
     def _nearest_local(self, s: float, t: float) -> tuple[float, float]:
         r, a = self.radius_rad, self._a
@@ -218,33 +222,6 @@ class EnvelopeShape:
         if math.hypot(forward[0] - s, forward[1] - t) < math.hypot(rear[0] - s, rear[1] - t):
             return forward
         return rear
-
-    def nearest_and_contains_xy(self, x: float, y: float) -> tuple[float, float, bool]:
-        """``(*nearest_boundary_xy(x, y), contains_xy(x, y))`` with the local coordinates computed once."""
-        s, t = self._local(x, y)
-        r, a = self.radius_rad, self._a
-        inside = s * s + t * t <= r * r or (a > r and s >= 0.0 and (s / a) ** 2 + (t / r) ** 2 <= 1.0)
-        s, t = self._nearest_local(s, t)
-        c, sn = self._cos, self._sin
-        return self._q0 + c * s - sn * t, self._q1 + sn * s + c * t, inside
-
-    def nearest_boundary_xy(self, x: float, y: float) -> tuple[float, float]:
-        """``nearest_boundary_point`` of the point ``(x, y)``, floats in and out (not checked)."""
-        s, t = self._nearest_local(*self._local(x, y))
-        c, sn = self._cos, self._sin
-        return self._q0 + c * s - sn * t, self._q1 + sn * s + c * t
-
-    def nearest_boundary_point(self, point=(0.0, 0.0)) -> np.ndarray:
-        """The point of the boundary of ``L`` nearest to ``point`` (default: the forward direction, giving q_n)."""
-        x, y = _vector2("point", point).tolist()
-        return np.array(self.nearest_boundary_xy(x, y))
-
-    def signed_distance(self, point=(0.0, 0.0)) -> float:
-        """Distance from ``point`` to the boundary of ``L``, negative inside."""
-        x, y = _vector2("point", point).tolist()
-        nx, ny = self.nearest_boundary_xy(x, y)
-        distance = math.hypot(nx - x, ny - y)
-        return -distance if self.contains_xy(x, y) else distance
 
     def boundary_polyline(self, n: int = 200) -> np.ndarray:
         """``(n, 2)`` closed polyline (last point = first) along the boundary, for plotting."""
@@ -274,19 +251,15 @@ class DynamicEnvelope:
         self._shape: EnvelopeShape | None = None
         self._updates = 0
 
-    def update(self, q, q_dot) -> EnvelopeShape:
-        """One SAA step with the intruder bearing ``q`` (rad) and its rate ``q_dot`` (rad/s)."""
-        q0, q1 = _vector2("q", q).tolist()
-        d0, d1 = _vector2("q_dot", q_dot).tolist()
-        return self.update_xy(q0, q1, d0, d1)
-
-    def update_xy(self, q0: float, q1: float, d0: float, d1: float) -> EnvelopeShape:
-        """``update`` with the bearing and its rate as floats; they must be finite (checked by one sum)."""
-        if not math.isfinite(q0 + q1 + d0 + d1):
-            raise ValueError(f"q and q_dot must be finite, got {(q0, q1)!r} and {(d0, d1)!r}")
-        radius_rad = self.r0_rad if self._shape is None else self._shape.radius_rad + self.eps0_rad
-        speed = math.hypot(d0, d1)
-        self._shape = EnvelopeShape._checked(q0, q1, radius_rad, d0, d1, self.alpha_s, speed > self.eps1_rad_s, speed)
+    def update(self, q, q_dot, grow: bool = True) -> EnvelopeShape:
+        """One SAA step with the intruder bearing ``q`` (rad) and its rate ``q_dot`` (rad/s), pairs. The radius grows
+        by eps0 unless ``grow`` is False (a variant that grows only on detections); the first update gives r0."""
+        q, (d0, d1) = _pair("q", q), _pair("q_dot", q_dot)
+        if self._shape is None:
+            radius_rad = self.r0_rad
+        else:
+            radius_rad = self._shape.radius_rad + self.eps0_rad if grow else self._shape.radius_rad
+        self._shape = EnvelopeShape(q, radius_rad, (d0, d1), self.alpha_s, math.hypot(d0, d1) > self.eps1_rad_s)
         self._updates += 1
         return self._shape
 

@@ -26,7 +26,7 @@ Mahalanobis gate is dropped and counted, then treated as a miss. Outputs are alw
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from filterpy.kalman import predict as kf_predict
@@ -34,20 +34,19 @@ from filterpy.kalman import update as kf_update
 
 from saa_core.controllers import design_range_m
 from saa_core.conventions import wrap_pi
-from saa_core.kinematics import l_v_times, l_w_times, trig
+from saa_core.kinematics import MAX_ABS_ELEVATION_RAD, l_v_times, l_w_times, trig
 from saa_core.params import SAAParams
-from saa_core.types import Bearing, OwnState, floats, frozen_record
+from saa_core.types import Bearing, OwnState, floats
 
 _H = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
 _H.flags.writeable = False
-_MAX_ABS_ELEVATION_RAD = math.radians(89.0)  # keeps L_w finite if a prediction drifts towards the zenith
 # Frame intervals t_k - t_{k-1} of k * dt frame times take about a dozen distinct values (the last bits differ);
 # the transition matrices are kept per exact interval, and the cache is bounded for irregular callers.
 _MAX_CACHED_STEPS = 64
 
 
 def _clip_elevation(el_rad: float) -> float:
-    return min(max(el_rad, -_MAX_ABS_ELEVATION_RAD), _MAX_ABS_ELEVATION_RAD)
+    return min(max(el_rad, -MAX_ABS_ELEVATION_RAD), MAX_ABS_ELEVATION_RAD)
 
 
 def transition_matrices(dt_s: float, accel_sigma_rad_s2: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -64,16 +63,33 @@ def transition_matrices(dt_s: float, accel_sigma_rad_s2: float) -> tuple[np.ndar
     return f, b, q
 
 
-@dataclass(frozen=True)
-class BearingEstimate:
+class BearingEstimate(NamedTuple):
+    """One frame of a track, in floats (the per-frame loop reads them by name); ``q``, ``q_dot`` and ``de_dt`` give
+    the pairs as arrays."""
+
     t_s: float
-    q: np.ndarray  # (2,) rad
-    q_dot: np.ndarray  # (2,) rad/s
-    de_dt: np.ndarray  # (2,) rad/s
+    azimuth_rad: float  # q, filtered
+    elevation_rad: float
+    azimuth_rate_rad_s: float  # q_dot = u + L_w(q) omega
+    elevation_rate_rad_s: float
+    de_dt_azimuth_rad_s: float  # de/dt = u - L_v(q) v / d
+    de_dt_elevation_rad_s: float
     updated: bool  # a detection was accepted this frame
     consecutive_misses: int
     n_dropped: int  # NaN or out-of-view inputs, since the last reset
     n_gated: int  # detections rejected by the gate, since the last reset
+
+    @property
+    def q(self) -> np.ndarray:
+        return np.array((self.azimuth_rad, self.elevation_rad))
+
+    @property
+    def q_dot(self) -> np.ndarray:
+        return np.array((self.azimuth_rate_rad_s, self.elevation_rate_rad_s))
+
+    @property
+    def de_dt(self) -> np.ndarray:
+        return np.array((self.de_dt_azimuth_rad_s, self.de_dt_elevation_rad_s))
 
 
 class BearingEstimator:
@@ -148,29 +164,6 @@ class BearingEstimator:
         if not math.isfinite(t_s):
             raise ValueError(f"t_s must be finite, got {t_s!r}")
         d_m = self.params.d_min_m if range_m is None else design_range_m(self.params, range_m)
-        out = self.advance(t_s, bearing, own, d_m)
-        if out is None:
-            return None
-        az, el, qd0, qd1, de0, de1, updated = out
-        return frozen_record(
-            BearingEstimate,
-            {
-                "t_s": t_s,
-                "q": np.array((az, el)),
-                "q_dot": np.array((qd0, qd1)),
-                "de_dt": np.array((de0, de1)),
-                "updated": updated,
-                "consecutive_misses": self.consecutive_misses,
-                "n_dropped": self.n_dropped,
-                "n_gated": self.n_gated,
-            },
-        )
-
-    def advance(
-        self, t_s: float, bearing: Bearing | None, own: OwnState, d_m: float
-    ) -> tuple[float, float, float, float, float, float, bool] | None:
-        """``step`` on floats for a caller that has checked ``t_s`` (finite) and picked ``d_m``
-        (``controllers.design_range_m``): ``(az, el, q_dot_az, q_dot_el, de_dt_az, de_dt_el, updated)`` or None."""
         _, q_rate, r_rate = floats(own.body_rates_rad_s)
         u, v, w = floats(own.velocity_body_m_s)
         if not math.isfinite(q_rate + r_rate + u + v + w):  # a NaN or inf anywhere survives the sum
@@ -182,38 +175,52 @@ class BearingEstimator:
             if not valid:
                 return None
             self._start(t_s, bearing)
-            return self._estimate(True, q_rate, r_rate, u, v, w, d_m)
+            return self._estimate(t_s, True, q_rate, r_rate, u, v, w, d_m)
         dt = t_s - self._t_s
         if dt < 0.0:
             raise ValueError(f"t_s must not go backwards (last {self._t_s}, got {t_s})")
         if dt > 0.0:
             self._predict(dt, q_rate, r_rate)
         self._t_s = t_s
-        updated = False
-        if valid:
-            x0, x1 = self._xs[0], self._xs[1]
-            y0 = wrap_pi(bearing.azimuth_rad - x0)
-            y1 = bearing.elevation_rad - x1
-            # Squared Mahalanobis distance with S = H P H^T + R, the 2x2 inverse written out.
-            p, r = self._p, self._r_var
-            s00, s01, s11 = p.item(0, 0) + r, p.item(0, 1), p.item(1, 1) + r
-            d2 = (s11 * y0 * y0 - 2.0 * s01 * y0 * y1 + s00 * y1 * y1) / (s00 * s11 - s01 * s01)
-            if d2 <= self.params.gate_chi2:
-                # Hand filterpy the wrapped measurement so its own residual z - Hx equals ours; as a column, the
-                # shape its reshape_z turns z into (a (2,) z is made 2-D and transposed first: the same numbers).
-                self._x, self._p = kf_update(self._x, p, np.array([[x0 + y0], [x1 + y1]]), self._r, _H)
-                self._xs = self._x.tolist()
-                updated = True
-            else:
-                self.n_gated += 1
+        updated = valid and self._update(bearing)
         self.consecutive_misses = 0 if updated else self.consecutive_misses + 1
-        return self._estimate(updated, q_rate, r_rate, u, v, w, d_m)
+        return self._estimate(t_s, updated, q_rate, r_rate, u, v, w, d_m)
+
+    def _update(self, bearing: Bearing) -> bool:
+        """The measurement update with a valid detection; False (and counted) if the gate rejects it."""
+        x0, x1 = self._xs[0], self._xs[1]
+        y0 = wrap_pi(bearing.azimuth_rad - x0)
+        y1 = bearing.elevation_rad - x1
+        # Squared Mahalanobis distance with S = H P H^T + R, the 2x2 inverse written out.
+        p, r = self._p, self._r_var
+        s00, s01, s11 = p.item(0, 0) + r, p.item(0, 1), p.item(1, 1) + r
+        d2 = (s11 * y0 * y0 - 2.0 * s01 * y0 * y1 + s00 * y1 * y1) / (s00 * s11 - s01 * s01)
+        if d2 > self.params.gate_chi2:
+            self.n_gated += 1
+            return False
+        # Hand filterpy the wrapped measurement so its own residual z - Hx equals ours; as a column, the shape its
+        # reshape_z turns z into (a (2,) z is made 2-D and transposed first: the same numbers).
+        self._x, self._p = kf_update(self._x, p, np.array([[x0 + y0], [x1 + y1]]), self._r, _H)
+        self._xs = self._x.tolist()
+        return True
 
     def _estimate(
-        self, updated: bool, q_rate: float, r_rate: float, u: float, v: float, w: float, d_m: float
-    ) -> tuple[float, float, float, float, float, float, bool]:
+        self, t_s: float, updated: bool, q_rate: float, r_rate: float, u: float, v: float, w: float, d_m: float
+    ) -> BearingEstimate:
         az, el, u_az, u_el = self._xs
         ca, sa, ce, se = trig(az, _clip_elevation(el))
         w0, w1 = l_w_times(ca, sa, ce, se, q_rate, r_rate)
         v0, v1 = l_v_times(ca, sa, ce, se, u, v, w)
-        return az, el, u_az + w0, u_el + w1, u_az - v0 / d_m, u_el - v1 / d_m, updated
+        return BearingEstimate(
+            t_s,
+            az,
+            el,
+            u_az + w0,
+            u_el + w1,
+            u_az - v0 / d_m,
+            u_el - v1 / d_m,
+            updated,
+            self.consecutive_misses,
+            self.n_dropped,
+            self.n_gated,
+        )

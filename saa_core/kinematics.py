@@ -23,6 +23,8 @@ import math
 
 import numpy as np
 
+# Bearings are evaluated with the elevation clamped to this: keeps L_w finite if a prediction drifts to the zenith.
+MAX_ABS_ELEVATION_RAD = math.radians(89.0)
 # Below this cos(elevation) the azimuth row blows up; the point is (numerically) straight above or below.
 _MIN_COS_ELEVATION = 1e-9
 
@@ -77,3 +79,18 @@ def l_w_solve(ca: float, sa: float, ce: float, se: float, b0: float, b1: float) 
     """``[q, r]`` with ``L_w @ [q, r] = [b0, b1]`` (``det L_w = -cos az``, which the caller keeps away from 0)."""
     q_rate = -b1 / ca
     return q_rate, -sa * se / ce * q_rate - b0
+
+
+def line_of_sight_rate(
+    azimuth_rad: float,
+    elevation_rad: float,
+    azimuth_rate_rad_s: float,
+    elevation_rate_rad_s: float,
+    q_rate_rad_s: float,
+    r_rate_rad_s: float,
+) -> tuple[float, float]:
+    """``u = q_dot - L_w(q) [q, r]`` (rad/s, azimuth and elevation components): the bearing rate not caused by
+    the host's own rotation; the elevation clamped to ``MAX_ABS_ELEVATION_RAD`` (inputs not checked)."""
+    el = min(max(elevation_rad, -MAX_ABS_ELEVATION_RAD), MAX_ABS_ELEVATION_RAD)
+    w0, w1 = l_w_times(*trig(azimuth_rad, el), q_rate_rad_s, r_rate_rad_s)
+    return azimuth_rate_rad_s - w0, elevation_rate_rad_s - w1

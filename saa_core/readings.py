@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import math
 
-from saa_core.controllers import return_bearing, returning_rates
 from saa_core.supervisor import Command, Mode, Supervisor, validate_step_inputs
 from saa_core.types import Bearing, OwnState, replaced, with_fields
 
@@ -72,10 +71,10 @@ class EnvelopeReading(Supervisor):
                 self._t_end_s = math.nan
                 return cmd
             return with_fields(cmd, _HOLD_FIELDS)
-        # "eq17"
-        waypoint = validate_step_inputs(t_s, waypoint_ned_m, range_m, self.params)
-        q_d, d_c = return_bearing(waypoint, own.position_ned_m, own.roll_rad, own.pitch_rad, own.yaw_rad)
-        rates = returning_rates(q_d, d_c, own.velocity_body_m_s, self.params)
+        # "eq17": the RETURN mode's law, continued
+        rates, q_d = self._return_rates(
+            own, validate_step_inputs(t_s, waypoint_ned_m, range_m, self.params).waypoint_ned_m
+        )
         return replaced(
             cmd,
             mode=Mode.RETURN,

@@ -16,6 +16,14 @@ Modes and transitions (the paper's rules, made exact where it is vague):
 From MONITOR, AVOID or RETURN the loss test runs first, so any of them can end in DONE. ``Command.active`` is True
 in AVOID and RETURN only; then the aircraft flies ``Command``'s rates instead of its path following.
 
+One machine. ``TrackingLogic.step`` is the frame every avoidance rule shares (inputs checked, the track updated,
+IDLE without a track, DONE on its loss); a rule supplies ``_decide`` (mode, rates, telemetry of a tracked frame).
+``Supervisor`` is the envelope method's ``_decide``; the variants (``saa_core.variants``) extend it through its
+named hooks, each a no-op or the paper's rule here: ``_grows`` (does L grow this frame), ``_servo`` (the shape the
+servo aims at), ``_aim`` (the aim point q_n), ``_switches`` (trigger, leave, enter), ``_avoid_rates`` and
+``_return_rates`` (the laws), ``_on_mode`` (after the transition); ``_observe`` and ``_forget`` run every tracked
+frame and at a track's end.
+
 Envelope growth. eq. 1 grows the radius by eps0 every frame, which moves q_n away from the centre at
 ``eps0 * rate / r`` times ``q_n - q`` (exact for the circle, the proportions of O u S being kept). This rate is
 known onboard; with ``compensate_envelope_growth`` it is added to the estimator's de/dt, otherwise the servo error
@@ -27,12 +35,20 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from saa_core.camera import PinholeCamera
-from saa_core.controllers import avoidance_omega, design_range_m, return_bearing_xyz, returning_omega, saturated
-from saa_core.envelope import DynamicEnvelope, EnvelopeShape
+from saa_core.controllers import (
+    RateCommand,
+    avoidance_omega,
+    design_range_m,
+    return_bearing_xyz,
+    returning_omega,
+    saturate,
+)
+from saa_core.envelope import DynamicEnvelope, EnvelopeShape, Location
 from saa_core.estimator import BearingEstimate, BearingEstimator
 from saa_core.latency import AttitudeHistory
 from saa_core.params import SAAParams
@@ -43,7 +59,6 @@ _NAN2.flags.writeable = False
 # The radius is a running sum of eps0 steps; without this slack 0.1 + 25 * 0.01 = 0.35000000000000003 would count
 # as "r > r_th = 0.35" one frame early.
 _RADIUS_SLACK_RAD = 1e-9
-_IDLE_RATES = (0.0, 0.0, False)  # MONITOR: no rates flown
 
 
 class Mode(enum.Enum):
@@ -128,6 +143,11 @@ def _finite_vector(name: str, value, n: int) -> tuple[float, ...]:
     return values
 
 
+class TrackUpdate(NamedTuple):
+    estimate: BearingEstimate | None  # None while there is no track
+    lost: bool  # the track just ended (call ``IntruderTrack.drop`` after building this frame's command)
+
+
 class IntruderTrack:
     """One intruder's bearing track and the rule that ends it, shared by every avoidance logic.
 
@@ -145,27 +165,14 @@ class IntruderTrack:
         self._dropped_before = 0
         self._gated_before = 0
 
-    def update(
-        self, t_s: float, bearing: Bearing | None, own: OwnState, range_m: float | None = None
-    ) -> tuple[BearingEstimate | None, bool]:
-        """``(estimate, lost)``: ``estimate`` is None while there is no track; ``lost`` means the track just ended
-        (call ``drop`` after building this frame's command)."""
+    def update(self, t_s: float, bearing: Bearing | None, own: OwnState, range_m: float | None = None) -> TrackUpdate:
+        """This frame's estimate (None while there is no track) and whether the track just ended."""
         est = self.estimator.step(t_s, self._to_now(bearing, own), own, range_m)
         if est is None:
-            return None, False
-        lost = est.consecutive_misses > self.params.max_missed_frames
-        out_of_view = not est.updated and not self.camera.in_view(*est.q.tolist())
-        return est, lost or out_of_view
-
-    def advance(self, t_s: float, bearing: Bearing | None, own: OwnState, d_m: float):
-        """``update`` on floats for a caller that has checked ``t_s`` and picked ``d_m``: ``(estimate, lost)`` with
-        the estimate as ``BearingEstimator.advance``'s tuple (or None)."""
-        out = self.estimator.advance(t_s, self._to_now(bearing, own), own, d_m)
-        if out is None:
-            return None, False
-        if self.estimator.consecutive_misses > self.params.max_missed_frames:
-            return out, True
-        return out, not out[6] and not self.camera.in_view(out[0], out[1])
+            return TrackUpdate(None, False)
+        if est.consecutive_misses > self.params.max_missed_frames:
+            return TrackUpdate(est, True)
+        return TrackUpdate(est, not est.updated and not self.camera.in_view(est.azimuth_rad, est.elevation_rad))
 
     def _to_now(self, bearing: Bearing | None, own: OwnState) -> Bearing | None:
         if self._history is not None and (bearing is None or math.isfinite(bearing.t_s)):
@@ -177,167 +184,230 @@ class IntruderTrack:
         self._gated_before += self.estimator.n_gated
         self.estimator.reset()
 
-    def flying(self, t_s: float, mode: Mode, rates, **fields) -> Command:
-        """A ``Command`` that flies ``rates`` (a ``controllers.RateCommand``): the logic is active."""
-        return self.command(
-            t_s,
-            mode,
-            active=True,
-            pitch_rate_rad_s=rates.pitch_rate_rad_s,
-            yaw_rate_rad_s=rates.yaw_rate_rad_s,
-            saturated=rates.saturated,
+    def command(self, t_s: float, mode: Mode, rates: RateCommand | None = None, **fields) -> Command:
+        """This frame's ``Command``: flying ``rates`` (the logic is active) or, without them, inactive; ``fields``
+        (telemetry) replace the NaN defaults."""
+        if not fields.keys() <= _COMMAND_FIELDS:  # what Command(**values) would refuse
+            raise TypeError(f"Command has no field(s) {sorted(fields.keys() - _COMMAND_FIELDS)}")
+        est = self.estimator
+        values = {
+            **_INACTIVE,
             **fields,
-        )
-
-    def command(self, t_s: float, mode: Mode, **fields) -> Command:
-        values = dict(_INACTIVE)
-        values["t_s"] = t_s
-        values["mode"] = mode
-        values["consecutive_misses"] = self.estimator.consecutive_misses
-        values["n_dropped"] = self._dropped_before + self.estimator.n_dropped
-        values["n_gated"] = self._gated_before + self.estimator.n_gated
-        if fields:
-            if not fields.keys() <= _COMMAND_FIELDS:  # what Command(**values) would refuse
-                raise TypeError(f"Command has no field(s) {sorted(fields.keys() - _COMMAND_FIELDS)}")
-            values.update(fields)
+            "t_s": t_s,
+            "mode": mode,
+            "consecutive_misses": est.consecutive_misses,
+            "n_dropped": self._dropped_before + est.n_dropped,
+            "n_gated": self._gated_before + est.n_gated,
+        }
+        if rates is not None:
+            values["active"] = True
+            values["pitch_rate_rad_s"], values["yaw_rate_rad_s"], values["saturated"] = rates
         return frozen_record(Command, values)
 
-    def tracked_command(
-        self,
-        t_s: float,
-        mode: Mode,
-        rates: tuple[float, float, bool],
-        shape: EnvelopeShape,
-        q: np.ndarray,
-        q_dot: np.ndarray,
-        q_n: np.ndarray,
-        de_dt_hat: np.ndarray,
-        q_d: np.ndarray,
-        inside: bool,
-    ) -> Command:
-        """The envelope's ``Command`` of a frame with a track, every field written at once: what ``command`` /
-        ``flying`` give with these fields (``rates`` = (pitch, yaw, saturated); active unless MONITOR; ``e`` is
-        ``q_n``, s* being the forward direction)."""
-        est = self.estimator
-        return frozen_record(
-            Command,
-            {
-                "t_s": t_s,
-                "mode": mode,
-                "active": mode is not Mode.MONITOR,
-                "pitch_rate_rad_s": rates[0],
-                "yaw_rate_rad_s": rates[1],
-                "saturated": rates[2],
-                "radius_rad": shape.radius_rad,
-                "a_rad": shape.semi_major_rad,
-                "b_rad": shape.semi_minor_rad,
-                "ellipse_active": shape.ellipse_active,
-                "q": q,
-                "q_dot": q_dot,
-                "q_n": q_n,
-                "e": q_n,
-                "de_dt_hat": de_dt_hat,
-                "q_d": q_d,
-                "forward_in_envelope": inside,
-                "consecutive_misses": est.consecutive_misses,
-                "n_dropped": self._dropped_before + est.n_dropped,
-                "n_gated": self._gated_before + est.n_gated,
-                "returning_after_loss": False,
-                "tau_s": math.nan,
-                "miss_sizes": math.nan,
-            },
-        )
+
+class StepInputs(NamedTuple):
+    waypoint_ned_m: tuple[float, float, float]  # the return waypoint P^d
+    design_range_m: float  # the range the laws assume (``controllers.design_range_m``)
 
 
-def validate_step_inputs(
-    t_s: float, waypoint_ned_m, range_m: float | None, params: SAAParams
-) -> tuple[float, float, float]:
-    """The checks every ``step`` makes before touching its state; returns the waypoint as three floats."""
-    return _checked_inputs(t_s, waypoint_ned_m, range_m, params)[0]
-
-
-def _checked_inputs(t_s: float, waypoint_ned_m, range_m: float | None, params: SAAParams):
-    """``validate_step_inputs`` and the range the laws assume (``controllers.design_range_m``)."""
+def validate_step_inputs(t_s: float, waypoint_ned_m, range_m: float | None, params: SAAParams) -> StepInputs:
+    """The checks every ``step`` makes before touching its state; the waypoint as floats and the laws' range."""
     if not math.isfinite(t_s):
         raise ValueError(f"t_s must be finite, got {t_s!r}")
     waypoint = _finite_vector("waypoint_ned_m", waypoint_ned_m, 3)
-    return waypoint, params.d_min_m if range_m is None else design_range_m(params, range_m)
+    return StepInputs(waypoint, params.d_min_m if range_m is None else design_range_m(params, range_m))
 
 
-class Supervisor:
-    def __init__(self, params: SAAParams, camera: PinholeCamera) -> None:
+class Decision(NamedTuple):
+    """What a rule decides on a tracked frame."""
+
+    mode: Mode
+    rates: RateCommand | None  # None: inactive (MONITOR)
+    telemetry: dict  # Command fields beyond the rates
+
+
+class TrackingLogic:
+    """The frame loop of every avoidance rule (module docstring); subclasses implement ``_decide``."""
+
+    def __init__(self, params: SAAParams, camera: PinholeCamera, track: IntruderTrack | None = None) -> None:
         self.params = params
         self.camera = camera
-        self._track = IntruderTrack(params, camera)
-        self._envelope = DynamicEnvelope(params.r0_rad, params.eps0_rad, params.eps1_rad_s, params.alpha_s)
+        self._track = IntruderTrack(params, camera) if track is None else track
         self._mode = Mode.IDLE
 
     @property
     def mode(self) -> Mode:
         return self._mode
 
-    def _drop_track(self) -> None:
-        self._track.drop()
-        self._envelope.eliminate()
-
-    def _command(self, t_s: float, mode: Mode, **fields) -> Command:
-        return self._track.command(t_s, mode, **fields)
+    @property
+    def max_missed_frames(self) -> int:
+        """Frames without an accepted detection after which the track is lost."""
+        return self._track.params.max_missed_frames
 
     def step(
         self, t_s: float, bearing: Bearing | None, own: OwnState, waypoint_ned_m, range_m: float | None = None
     ) -> Command:
-        """One SAA frame at ``t_s`` with this frame's detection (or None) and the return waypoint P^d (NED, m).
+        """One frame at ``t_s`` with this frame's detection (or None) and the return waypoint P^d (NED, m).
 
         ``range_m``: the true intruder range (m), a stress-test oracle. Given, it replaces ``d_min`` in the
         avoidance law's C_v (eq. 9) and in the estimator's de/dt; ``None`` (default) is the paper's method.
         """
-        p = self.params
-        waypoint, d_m = _checked_inputs(t_s, waypoint_ned_m, range_m, p)
+        inputs = validate_step_inputs(t_s, waypoint_ned_m, range_m, self.params)
         if self._mode is Mode.DONE:
             self._mode = Mode.IDLE
-        out, lost = self._track.advance(t_s, bearing, own, d_m)
-        if out is None:
+        est, lost = self._track.update(t_s, bearing, own, range_m)
+        if est is None:
             self._mode = Mode.IDLE
+            self._forget()
             return self._track.command(t_s, Mode.IDLE)
-        q0, q1, d0, d1, h0, h1, _ = out
-        q, q_dot = np.array((q0, q1)), np.array((d0, d1))
-        if lost:
-            cmd = self._track.command(t_s, Mode.DONE, q=q, q_dot=q_dot)
-            self._drop_track()
+        if self._observe(t_s, est, bearing, own) or lost:
+            cmd = self._track.command(t_s, Mode.DONE, q=est.q, q_dot=est.q_dot)
+            self._track.drop()
+            self._forget()
             self._mode = Mode.DONE
             return cmd
-
-        shape = self._envelope.update_xy(q0, q1, d0, d1)
-        # q_n (e = q_n - s*, s* = the forward direction [0, 0]) and whether s* is inside L
-        n0, n1, inside = shape.nearest_and_contains_xy(0.0, 0.0)
-        depth = math.hypot(n0, n1)
-        tol = p.return_tolerance_rad
-        mode = Mode.MONITOR if self._mode is Mode.IDLE else self._mode
-        if mode is Mode.MONITOR and inside and shape.radius_rad > p.r_th_rad + _RADIUS_SLACK_RAD:
-            mode = Mode.AVOID
-        elif mode is Mode.AVOID and (not inside or depth <= tol):
-            mode = Mode.RETURN
-        elif mode is Mode.RETURN and inside and depth > tol:
-            mode = Mode.AVOID
+        mode, rates, telemetry = self._decide(t_s, est, own, inputs)
         self._mode = mode
+        return self._track.command(t_s, mode, rates, **telemetry)
 
-        if p.compensate_envelope_growth:
-            h0 += (n0 - q0) * p.eps0_rad * p.saa_rate_hz / shape.radius_rad
-            h1 += (n1 - q1) * p.eps0_rad * p.saa_rate_hz / shape.radius_rad
-        q_n, de_dt_hat, q_d = np.array((n0, n1)), np.array((h0, h1)), _NAN2
+    def _observe(self, t_s: float, est: BearingEstimate, bearing: Bearing | None, own: OwnState) -> bool:
+        """Every tracked frame, before the loss test; True ends the track as well (default: nothing)."""
+        return False
+
+    def _forget(self) -> None:
+        """No track this frame, or the track just ended: forget per-track state (default: nothing)."""
+
+    def _decide(self, t_s: float, est: BearingEstimate, own: OwnState, inputs: StepInputs) -> Decision:
+        raise NotImplementedError
+
+
+class Switches(NamedTuple):
+    """The transition conditions of a frame (module docstring)."""
+
+    trigger: bool  # MONITOR -> AVOID
+    leave: bool  # AVOID -> RETURN
+    enter: bool  # RETURN -> AVOID
+
+
+class EnvelopeFrame(NamedTuple):
+    """The envelope's geometry on one frame."""
+
+    shape: EnvelopeShape  # L
+    nose: Location  # the forward direction [0, 0] relative to L
+    servo: EnvelopeShape  # the shape the servo aims at (L, unless a variant inflates it)
+    aim_rad: tuple[float, float]  # q_n, the servo's aim point; e = q_n - s* with s* = [0, 0]
+    depth_rad: float  # |q_n|: the nose's distance from the servo's boundary
+    grew: bool  # L grew this frame
+
+
+def next_mode(mode: Mode, switches: Switches) -> Mode:
+    """The transition of the module docstring (IDLE is MONITOR once a track exists)."""
+    if mode is Mode.IDLE:
+        mode = Mode.MONITOR
+    if mode is Mode.MONITOR and switches.trigger:
+        return Mode.AVOID
+    if mode is Mode.AVOID and switches.leave:
+        return Mode.RETURN
+    if mode is Mode.RETURN and switches.enter:
+        return Mode.AVOID
+    return mode
+
+
+class Supervisor(TrackingLogic):
+    """The paper's envelope method: the state machine of the module docstring."""
+
+    def __init__(self, params: SAAParams, camera: PinholeCamera, track: IntruderTrack | None = None) -> None:
+        super().__init__(params, camera, track)
+        self._envelope = DynamicEnvelope(params.r0_rad, params.eps0_rad, params.eps1_rad_s, params.alpha_s)
+
+    def _forget(self) -> None:
+        self._envelope.eliminate()
+
+    def _decide(self, t_s: float, est: BearingEstimate, own: OwnState, inputs: StepInputs) -> Decision:
+        frame = self._envelope_frame(est)
+        mode = next_mode(self._mode, self._switches(frame))
+        self._on_mode(mode, est, own)
+        n0, n1 = frame.aim_rad
+        h0, h1 = self._de_dt_hat(est, frame)
+        q_d = _NAN2
         if mode is Mode.MONITOR:
-            rates = _IDLE_RATES
+            rates = None
+        elif mode is Mode.AVOID:
+            rates = self._avoid_rates(n0, n1, h0, h1, own, inputs.design_range_m)
         else:
-            u, v, w = floats(own.velocity_body_m_s)  # finite: the estimator checked
-            if mode is Mode.AVOID:
-                omega = avoidance_omega(n0, n1, h0, h1, u, v, w, p.lambda1_1_s, d_m)
-            else:
-                position = _finite_vector("own.position_ned_m", own.position_ned_m, 3)
-                attitude = _finite_vector(
-                    "own attitude (roll, pitch, yaw)", (own.roll_rad, own.pitch_rad, own.yaw_rad), 3
-                )
-                az, el, d_c = return_bearing_xyz(waypoint, position, *attitude)
-                omega = returning_omega(az, el, d_c, u, v, w, p.lambda2_1_s)
-                q_d = np.array((az, el))
-            rates = saturated(*omega, p.pitch_rate_limit_rad_s, p.yaw_rate_limit_rad_s)
-        return self._track.tracked_command(t_s, mode, rates, shape, q, q_dot, q_n, de_dt_hat, q_d, inside)
+            rates, q_d = self._return_rates(own, inputs.waypoint_ned_m)
+        shape, q_n = frame.shape, np.array((n0, n1))
+        telemetry = {
+            "radius_rad": shape.radius_rad,
+            "a_rad": shape.semi_major_rad,
+            "b_rad": shape.semi_minor_rad,
+            "ellipse_active": shape.ellipse_active,
+            "q": est.q,
+            "q_dot": est.q_dot,
+            "q_n": q_n,
+            "e": q_n,
+            "de_dt_hat": np.array((h0, h1)),
+            "q_d": q_d,
+            "forward_in_envelope": frame.nose.inside,
+            **self._telemetry(),
+        }
+        return Decision(mode, rates, telemetry)
+
+    def _envelope_frame(self, est: BearingEstimate) -> EnvelopeFrame:
+        grew = self._grows(est)
+        q, q_dot = (est.azimuth_rad, est.elevation_rad), (est.azimuth_rate_rad_s, est.elevation_rate_rad_s)
+        shape = self._envelope.update(q, q_dot, grew)
+        nose = shape.locate()
+        servo = self._servo(shape)
+        aim = nose if servo is shape else servo.locate()
+        n0, n1 = self._aim(servo, aim)
+        return EnvelopeFrame(shape, nose, servo, (n0, n1), math.hypot(n0, n1), grew)
+
+    def _de_dt_hat(self, est: BearingEstimate, frame: EnvelopeFrame) -> tuple[float, float]:
+        """The estimator's de/dt plus, with ``compensate_envelope_growth``, the aim point's drift as L grows
+        (module docstring)."""
+        p, (n0, n1) = self.params, frame.aim_rad
+        h0, h1 = est.de_dt_azimuth_rad_s, est.de_dt_elevation_rad_s
+        if p.compensate_envelope_growth and frame.grew:
+            r = frame.servo.radius_rad
+            h0 += (n0 - est.azimuth_rad) * p.eps0_rad * p.saa_rate_hz / r
+            h1 += (n1 - est.elevation_rad) * p.eps0_rad * p.saa_rate_hz / r
+        return h0, h1
+
+    # The hooks (module docstring): the paper's rules.
+
+    def _grows(self, est: BearingEstimate) -> bool:
+        return True
+
+    def _servo(self, shape: EnvelopeShape) -> EnvelopeShape:
+        return shape
+
+    def _aim(self, servo: EnvelopeShape, aim: Location) -> tuple[float, float]:
+        return aim.nearest_azimuth_rad, aim.nearest_elevation_rad
+
+    def _switches(self, frame: EnvelopeFrame) -> Switches:
+        inside, deep = frame.nose.inside, frame.depth_rad > self.params.return_tolerance_rad
+        trigger = inside and frame.shape.radius_rad > self.params.r_th_rad + _RADIUS_SLACK_RAD
+        return Switches(trigger, leave=not inside or not deep, enter=inside and deep)
+
+    def _on_mode(self, mode: Mode, est: BearingEstimate, own: OwnState) -> None:
+        """After this frame's transition to ``mode`` (default: nothing)."""
+
+    def _telemetry(self) -> dict:
+        """Command fields a variant adds (default: none)."""
+        return {}
+
+    def _avoid_rates(self, e0: float, e1: float, h0: float, h1: float, own: OwnState, d_m: float) -> RateCommand:
+        """eq. 10 with the servo error ``e`` and ``de/dt_hat``, saturated."""
+        u, v, w = floats(own.velocity_body_m_s)  # finite: the estimator checked
+        p = self.params
+        return saturate(*avoidance_omega(e0, e1, h0, h1, u, v, w, p.lambda1_1_s, d_m), p)
+
+    def _return_rates(self, own: OwnState, waypoint_ned_m) -> tuple[RateCommand, np.ndarray]:
+        """eq. 17 towards the return waypoint, saturated, and the waypoint's bearing q_d."""
+        position = _finite_vector("own.position_ned_m", own.position_ned_m, 3)
+        attitude = _finite_vector("own attitude (roll, pitch, yaw)", (own.roll_rad, own.pitch_rad, own.yaw_rad), 3)
+        az, el, d_c = return_bearing_xyz(waypoint_ned_m, position, *attitude)
+        u, v, w = _finite_vector("own.velocity_body_m_s", own.velocity_body_m_s, 3)
+        p = self.params
+        return saturate(*returning_omega(az, el, d_c, u, v, w, p.lambda2_1_s), p), np.array((az, el))

@@ -82,12 +82,14 @@ def _check_nearest(params, point):
     a = _semi_major(r, q_dot, alpha, active)
     e1, e2 = _frame(q_dot)
     p = np.asarray(point, dtype=float)
-    q_n = shape.nearest_boundary_point(p)
+    where = shape.locate(p)
+    q_n = where.nearest_rad
     dist = float(np.linalg.norm(q_n - p))
+    assert abs(where.distance_rad - dist) < 1e-15
 
-    # On the boundary, by the boundary equations and by the module's own signed distance.
+    # On the boundary, by the boundary equations and by the module's own distance.
     assert _boundary_residual(c, r, a, e1, e2, q_n) < 1e-9
-    assert abs(shape.signed_distance(q_n)) < 1e-9
+    assert shape.locate(q_n).distance_rad < 1e-9
 
     # No boundary point is nearer: dense sampling, then a 1-D refinement around the best sample.
     pts, rear, fwd = _dense_boundary(c, r, a, e1, e2)
@@ -108,8 +110,9 @@ def _check_nearest(params, point):
     # Membership agrees with the independent definition and with the sign of the distance (away from the boundary,
     # where one rounding in the rotation to local axes may flip a closed-set test).
     inside = _independent_contains(c, r, a, e1, p)
-    sd = shape.signed_distance(p)
+    sd = where.signed_distance_rad
     assert abs(abs(sd) - dist) < 1e-15
+    assert where.inside == shape.contains(p)  # one membership test behind both queries
     if dist > 1e-12:
         assert shape.contains(p) == inside
         assert (sd < 0) == inside
@@ -145,11 +148,11 @@ def test_origin_inside_and_outside_both_exercised():
 
 def test_circle_closed_form():
     shape = EnvelopeShape([0.3, 0.4], 0.2)
-    np.testing.assert_allclose(shape.nearest_boundary_point(), [0.3 - 0.12, 0.4 - 0.16], atol=1e-15)
-    assert shape.signed_distance() == pytest.approx(0.5 - 0.2, abs=1e-15)
+    np.testing.assert_allclose(shape.locate().nearest_rad, [0.3 - 0.12, 0.4 - 0.16], atol=1e-15)
+    assert shape.locate().signed_distance_rad == pytest.approx(0.5 - 0.2, abs=1e-15)
     inside = EnvelopeShape([0.03, 0.04], 0.2)
-    np.testing.assert_allclose(inside.nearest_boundary_point(), [0.03 - 0.12, 0.04 - 0.16], atol=1e-15)
-    assert inside.signed_distance() == pytest.approx(-(0.2 - 0.05), abs=1e-15)
+    np.testing.assert_allclose(inside.locate().nearest_rad, [0.03 - 0.12, 0.04 - 0.16], atol=1e-15)
+    assert inside.locate().signed_distance_rad == pytest.approx(-(0.2 - 0.05), abs=1e-15)
 
 
 def test_head_on_moving_away_tip_and_junction():
@@ -158,11 +161,11 @@ def test_head_on_moving_away_tip_and_junction():
     assert shape.semi_major_rad == pytest.approx(0.2)
     assert shape.contains((0.199, 0.0)) and not shape.contains((-0.101, 0.0))
     # From the centre every junction/rear point is at distance r; the answer must be at distance r.
-    assert np.linalg.norm(shape.nearest_boundary_point()) == pytest.approx(0.1, abs=1e-15)
+    assert np.linalg.norm(shape.locate().nearest_rad) == pytest.approx(0.1, abs=1e-15)
     # A point ahead on the major axis beyond (a^2 - b^2)/a = 0.15: nearest point is the tip.
-    np.testing.assert_allclose(shape.nearest_boundary_point((0.18, 0.0)), [0.2, 0.0], atol=1e-15)
+    np.testing.assert_allclose(shape.locate((0.18, 0.0)).nearest_rad, [0.2, 0.0], atol=1e-15)
     # Closer to the centre on the major axis the nearest point leaves the axis: x0 = a^2 y0 / (a^2 - b^2).
-    q_n = shape.nearest_boundary_point((0.06, 0.0))
+    q_n = shape.locate((0.06, 0.0)).nearest_rad
     assert q_n[0] == pytest.approx(0.04 * 0.06 / 0.03, abs=1e-12)
     assert (q_n[0] / 0.2) ** 2 + (q_n[1] / 0.1) ** 2 == pytest.approx(1.0, abs=1e-12)
 
@@ -175,7 +178,7 @@ def test_inactive_or_still_ellipse_is_the_circle():
         EnvelopeShape([0.1, -0.2], 0.15, [0.4, 0.3], 0.0, True),
     ):
         assert not shape.has_ellipse
-        np.testing.assert_allclose(shape.nearest_boundary_point(), circle.nearest_boundary_point(), atol=1e-15)
+        np.testing.assert_allclose(shape.locate().nearest_rad, circle.locate().nearest_rad, atol=1e-15)
 
 
 def test_boundary_polyline_lies_on_boundary_and_closes():
@@ -206,6 +209,11 @@ def test_dynamic_envelope_evolution():
     env.eliminate()
     assert not env.active and env.shape is None and env.updates == 0
     assert env.update([0.0, 0.0], [0.0, 0.0]).radius_rad == 0.1
+    # Without growth (a variant's frame without a detection) the radius holds; the first update is r0 regardless.
+    assert env.update([0.0, 0.0], [0.0, 0.0], grow=False).radius_rad == 0.1
+    assert env.update([0.0, 0.0], [0.0, 0.0]).radius_rad == pytest.approx(0.11, abs=1e-15)
+    env.eliminate()
+    assert env.update([0.0, 0.0], [0.0, 0.0], grow=False).radius_rad == 0.1
 
 
 @pytest.mark.parametrize(
@@ -215,11 +223,12 @@ def test_dynamic_envelope_evolution():
         (lambda: DynamicEnvelope(0.1, -0.01, 0.2, 1.0), "eps0_rad"),
         (lambda: DynamicEnvelope(0.1, 0.01, math.nan, 1.0), "eps1_rad_s"),
         (lambda: DynamicEnvelope(0.1, 0.01, 0.2, -1.0), "alpha_s"),
-        (lambda: DynamicEnvelope(0.1, 0.01, 0.2, 1.0).update([0.0, math.nan], [0.0, 0.0]), "q"),
-        (lambda: DynamicEnvelope(0.1, 0.01, 0.2, 1.0).update([0.0, 0.0], [0.0, 0.0, 0.0]), "q_dot"),
+        (lambda: DynamicEnvelope(0.1, 0.01, 0.2, 1.0).update([0.0, math.nan], [0.0, 0.0]), "^q must be finite"),
+        (lambda: DynamicEnvelope(0.1, 0.01, 0.2, 1.0).update([0.0, 0.0], [0.0, 0.0, 0.0]), "^q_dot must be a pair"),
         (lambda: EnvelopeShape([0.0, 0.0], math.inf), "radius_rad"),
         (lambda: EnvelopeShape([0.0], 0.1), "centre_rad"),
         (lambda: EnvelopeShape([0.0, 0.0], 0.1).contains([math.nan, 0.0]), "point"),
+        (lambda: EnvelopeShape([0.0, 0.0], 0.1).locate((0.0, math.inf)), "point"),
         (lambda: EnvelopeShape([0.0, 0.0], 0.1).boundary_polyline(2), "n"),
     ],
 )

@@ -173,3 +173,31 @@ def test_time_going_backwards_is_rejected():
     est.step(1.0, Bearing(1.0, 0.0, 0.0), own_state(1.0))
     with pytest.raises(ValueError, match="t_s"):
         est.step(0.9, None, own_state(0.9))
+
+
+def test_filterpy_update_gives_the_same_numbers_for_a_column_measurement():
+    """The estimator hands ``filterpy.kalman.update`` its measurement as a (2, 1) column instead of a (2,) vector;
+    filterpy's own (2,) form is the reference."""
+    from filterpy.kalman import update
+
+    h = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
+    p_ = SAAParams()
+    rng = np.random.default_rng(23)
+    r = np.eye(2) * p_.bearing_sigma_rad**2
+    for _ in range(500):
+        a = rng.normal(0.0, 1e-2, (4, 4))
+        p = a @ a.T + np.diag(rng.uniform(1e-8, 1e-4, 4))  # a covariance: symmetric positive definite
+        x = rng.normal(0.0, 0.3, 4)
+        z0, z1 = (x[:2] + rng.normal(0.0, 0.01, 2)).tolist()
+        x_col, p_col = update(x, p, np.array([[z0], [z1]]), r, h)
+        x_vec, p_vec = update(x, p, np.array([z0, z1]), r, h)
+        assert x_col.shape == (4,) and x_col.tobytes() == x_vec.tobytes() and p_col.tobytes() == p_vec.tobytes()
+
+
+def test_estimate_fields_and_arrays_agree():
+    est = BearingEstimator(SAAParams(), in_view=PinholeCamera().in_view)
+    e = est.step(0.0, Bearing(0.0, 0.1, -0.05), shared_own_state(0.0))
+    assert (e.azimuth_rad, e.elevation_rad) == (0.1, -0.05) and e.updated and e.consecutive_misses == 0
+    assert e.q.tolist() == [e.azimuth_rad, e.elevation_rad]
+    assert e.q_dot.tolist() == [e.azimuth_rate_rad_s, e.elevation_rate_rad_s]
+    assert e.de_dt.tolist() == [e.de_dt_azimuth_rad_s, e.de_dt_elevation_rad_s]

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from saa_core.camera import PinholeCamera
-from saa_core.estimator import BearingEstimate
 from saa_core.params import SAAParams
 from saa_core.supervisor import Command, IntruderTrack, Mode
 from saa_core.types import Bearing, OwnState, floats, frozen_record, replaced
@@ -33,7 +32,7 @@ def _values(cls):
     return out
 
 
-@pytest.mark.parametrize("cls", [AircraftState, OwnState, Bearing, BearingEstimate, Command])
+@pytest.mark.parametrize("cls", [AircraftState, OwnState, Bearing, Command])
 def test_frozen_record_equals_the_init_built_record_and_stays_frozen(cls):
     values = _values(cls)
     fast, slow = frozen_record(cls, values), cls(**values)

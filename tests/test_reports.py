@@ -97,7 +97,7 @@ def _head_on_result(saa_on: bool = True) -> EncounterResult:
                 envelope_a_rad=a_rad,
                 envelope_ellipse=ellipse,
             )
-            qn[k] = envelope_shape_at(log_k, k).nearest_boundary_point()
+            qn[k] = envelope_shape_at(log_k, k).locate().nearest_rad
     else:
         modes[:] = "OFF"
     command = np.stack([np.zeros(n), yaw_rate], axis=1)

@@ -7,6 +7,7 @@ import pytest
 
 from saa_core.camera import PinholeCamera
 from saa_core.params import SAAParams
+from saa_core.readings import EnvelopeReading
 from saa_core.supervisor import Mode, Supervisor
 from saa_core.types import Bearing, OwnState
 
@@ -144,3 +145,42 @@ def test_bad_waypoint_is_rejected_by_name():
     sup = Supervisor(P, PinholeCamera())
     with pytest.raises(ValueError, match="waypoint_ned_m"):
         sup.step(0.0, None, own(0.0), np.array([np.nan, 0.0, 0.0]))
+
+
+def test_bad_own_state_and_range_raise_before_the_state_changes():
+    waypoint = np.array([500.0, 0.0, -100.0])
+    for start_track in (False, True):
+        for field in ("velocity_body_m_s", "body_rates_rad_s"):
+            sup = EnvelopeReading(P, PinholeCamera())
+            if start_track:
+                sup.step(0.0, Bearing(0.0, 0.01, 0.0), own(0.0), waypoint)
+            broken = own(0.1)
+            vector = getattr(broken, field).copy()
+            vector[1] = math.nan
+            broken = OwnState(**{**broken.__dict__, field: vector})
+            with pytest.raises(ValueError, match="body_rates_rad_s and own.velocity_body_m_s must be finite"):
+                sup.step(0.1, None, broken, waypoint)
+    with pytest.raises(ValueError, match="range_m"):
+        EnvelopeReading(P, PinholeCamera()).step(0.0, None, own(0.0), waypoint, range_m=True)
+    sup = Supervisor(P, PinholeCamera())
+    sup.step(1.0, Bearing(1.0, 0.01, 0.0), own(1.0), waypoint)
+    with pytest.raises(ValueError, match="t_s must not go backwards"):
+        sup.step(0.9, None, own(0.9), waypoint)
+
+
+@pytest.mark.parametrize("compensate", [True, False])
+def test_head_on_aim_point_and_growth_compensation_in_closed_form(compensate):
+    # A still intruder dead ahead: q = q_dot = 0, so q_n is the circle's point at azimuth -r (the local axes are
+    # the bearing plane's when q_dot = 0), and the estimator's de/dt is 0 (L_v(0) v = 0 for v = [V, 0, 0]). The
+    # growth compensation is then (q_n - q) eps0 rate / r = [-eps0 rate, 0] (module docstring).
+    p = SAAParams(compensate_envelope_growth=compensate)
+    sup = Supervisor(p, PinholeCamera())
+    for k in range(27):
+        cmd = sup.step(0.1 * k, Bearing(0.1 * k, 0.0, 0.0), own(0.1 * k), WAYPOINT)
+    assert cmd.mode is Mode.AVOID
+    r = p.r0_rad + 26 * p.eps0_rad
+    np.testing.assert_allclose(cmd.q_n, [-r, 0.0], atol=1e-12)
+    np.testing.assert_array_equal(cmd.e, cmd.q_n)
+    expected = [-p.eps0_rad * p.saa_rate_hz, 0.0] if compensate else [0.0, 0.0]
+    np.testing.assert_allclose(cmd.de_dt_hat, expected, atol=1e-9)
+    assert np.isnan(cmd.q_d).all() and cmd.forward_in_envelope

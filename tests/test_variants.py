@@ -11,7 +11,7 @@ from saa_core.envelope import EnvelopeShape
 from saa_core.params import SAAParams
 from saa_core.supervisor import Mode, Supervisor
 from saa_core.types import Bearing
-from saa_core.variants import EnvelopeVariant, _horizontal_exit
+from saa_core.variants import EnvelopeVariant, horizontal_exit
 from study.encounter.engine import run_encounter
 from study.encounter.reference import head_on_reference, reference_scenario
 from tests.test_logic_template import DT, WAYPOINT, own
@@ -21,18 +21,21 @@ CAMERA = PinholeCamera()
 
 
 def test_with_every_change_off_it_flies_as_the_supervisor():
+    # The variant's hooks at their defaults must be the paper's rules: every field of every frame equal.
     rng = np.random.default_rng(4)
     a, b = EnvelopeVariant(P, CAMERA), Supervisor(P, CAMERA)
+    modes = set()
     for k in range(120):
         t = k * DT
         az = 0.02 + 0.004 * k + rng.normal(0.0, 0.002)
         bearing = Bearing(t, az, 0.03) if k < 100 else None
         o = own(t, yaw_rate=0.1 if k > 40 else 0.0, yaw=0.01 * k)
         ca, cb = a.step(t, bearing, o, WAYPOINT), b.step(t, bearing, o, WAYPOINT)
-        assert ca.mode is cb.mode
-        assert ca.yaw_rate_rad_s == pytest.approx(cb.yaw_rate_rad_s, abs=1e-12)
-        assert ca.pitch_rate_rad_s == pytest.approx(cb.pitch_rate_rad_s, abs=1e-12)
-        assert ca.radius_rad == pytest.approx(cb.radius_rad, nan_ok=True)
+        for f in dataclasses.fields(ca):
+            x, y = getattr(ca, f.name), getattr(cb, f.name)
+            assert x is y if isinstance(x, Mode) else np.array_equal(x, y, equal_nan=True), (k, f.name)
+        modes.add(ca.mode)
+    assert {Mode.IDLE, Mode.MONITOR, Mode.AVOID, Mode.DONE} <= modes
 
 
 def test_memory_keeps_the_track_past_the_view_edge_until_abeam_and_continues_it_on_redetection():
@@ -63,10 +66,10 @@ def test_memory_keeps_the_track_past_the_view_edge_until_abeam_and_continues_it_
 def test_horizontal_exit_is_on_the_boundary_and_the_nearer_side():
     # Circle: the exits are q0 +- sqrt(r^2 - q1^2) = 0.577, -0.377; the nearer is on the left.
     circle = EnvelopeShape(np.array([0.1, 0.15]), 0.5)
-    assert _horizontal_exit(circle) == pytest.approx(0.1 - math.sqrt(0.25 - 0.0225), abs=1e-9)
+    assert horizontal_exit(circle) == pytest.approx(0.1 - math.sqrt(0.25 - 0.0225), abs=1e-9)
     # With the half-ellipse stretched to the right, the exit found is still on L's boundary.
     shape = EnvelopeShape(np.array([0.1, 0.15]), 0.5, np.array([0.3, 0.1]), 1.0, True)
-    x = _horizontal_exit(shape)
+    x = horizontal_exit(shape)
     inward = math.copysign(1e-7, x)
     assert shape.contains((x - inward, 0.0)) and not shape.contains((x + inward, 0.0))
 
