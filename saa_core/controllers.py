@@ -56,15 +56,6 @@ class RateCommand(NamedTuple):
     saturated: bool
 
 
-def _finite(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != shape:
-        raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
-    if not np.isfinite(arr).all():
-        raise ValueError(f"{name} must be finite, got {arr!r}")
-    return arr
-
-
 def _clamped_trig(az: float, el: float) -> tuple[float, float, float, float]:
     """``kinematics.trig`` at the feature clamped to ``_MAX_MATRIX_ANGLE_RAD`` per axis."""
     lim = _MAX_MATRIX_ANGLE_RAD
@@ -93,34 +84,23 @@ def design_range_m(params: SAAParams, range_m: float | None = None) -> float:
     return float(range_m)
 
 
-def avoidance_omega(
-    e0: float, e1: float, de0: float, de1: float, u: float, v: float, w: float, lambda1_1_s: float, d_m: float
-) -> tuple[float, float]:
-    """eq. 10 on floats (inputs not checked): ``L_w^-1 (-lambda1 e - L_v(e) v / d - de/dt_hat)``."""
+def avoidance_omega(e, de_dt_hat, velocity_body_m_s, lambda1_1_s: float, d_m: float) -> tuple[float, float]:
+    """``omega_1 = [q, r]`` of eq. 10 (our signs), unsaturated: ``L_w^-1 (-lambda1 e - L_v(e) v / d - de/dt_hat)``.
+
+    ``e`` (rad) and ``de_dt_hat`` (rad/s) are pairs, ``velocity_body_m_s`` the triple (u, v, w); ``d_m`` the range the
+    law assumes (``design_range_m``). Not checked: the caller (``Supervisor``) validates its inputs once."""
+    e0, e1 = e
+    de0, de1 = de_dt_hat
     tr = _clamped_trig(e0, e1)
-    c0, c1 = l_v_times(*tr, u, v, w)
+    c0, c1 = l_v_times(*tr, *velocity_body_m_s)
     return l_w_solve(*tr, -lambda1_1_s * e0 - c0 / d_m - de0, -lambda1_1_s * e1 - c1 / d_m - de1)
 
 
-def avoidance_rates_unsaturated(e, de_dt_hat, velocity_body_m_s, params: SAAParams, range_m=None) -> np.ndarray:
-    """``omega_1 = [q, r]`` of eq. 10 (our signs) before saturation; ``range_m`` replaces d_min in C_v if given."""
-    e0, e1 = _finite("e", e, (2,)).tolist()
-    de0, de1 = _finite("de_dt_hat", de_dt_hat, (2,)).tolist()
-    u, v, w = _finite("velocity_body_m_s", velocity_body_m_s, (3,)).tolist()
-    d = design_range_m(params, range_m)
-    return np.array(avoidance_omega(e0, e1, de0, de1, u, v, w, params.lambda1_1_s, d))
-
-
-def avoidance_rates(e, de_dt_hat, velocity_body_m_s, params: SAAParams, range_m=None) -> RateCommand:
-    """Avoidance law (eq. 10): drive the envelope's nearest boundary point ``e = q_n`` onto the forward direction."""
-    omega = avoidance_rates_unsaturated(e, de_dt_hat, velocity_body_m_s, params, range_m)
-    return saturate(float(omega[0]), float(omega[1]), params)
-
-
-def return_bearing_xyz(
+def return_bearing(
     waypoint_ned_m, position_ned_m, roll_rad: float, pitch_rad: float, yaw_rad: float
 ) -> tuple[float, float, float]:
-    """``(q_d azimuth, q_d elevation, d_c_m)`` on floats and 3-sequences (finite inputs not checked)."""
+    """``(q_d azimuth, q_d elevation, d_c_m)``: the return waypoint's bearing (eqs. 15-16, our frames) and range,
+    from 3-sequences and the 3-2-1 attitude (finite inputs not checked)."""
     n0, e0, d0 = waypoint_ned_m
     n1, e1, d1 = position_ned_m
     x, y, z = rotate(body_from_ned_rows(roll_rad, pitch_rad, yaw_rad), n0 - n1, e0 - e1, d0 - d1)
@@ -130,29 +110,10 @@ def return_bearing_xyz(
     return (*bearing_from_body_xyz(x, y, z), d_c)
 
 
-def return_bearing(waypoint_ned_m, position_ned_m, roll_rad: float, pitch_rad: float, yaw_rad: float):
-    """``(q_d (2,), d_c_m)``: bearing of the return waypoint (eqs. 15-16, our frames) and its range."""
-    p_d = _finite("waypoint_ned_m", waypoint_ned_m, (3,)).tolist()
-    p_c = _finite("position_ned_m", position_ned_m, (3,)).tolist()
-    angles = _finite("attitude", [roll_rad, pitch_rad, yaw_rad], (3,)).tolist()
-    az, el, d_c = return_bearing_xyz(p_d, p_c, *angles)
-    return np.array((az, el)), d_c
-
-
-def returning_omega(
-    q0: float, q1: float, d_c_m: float, u: float, v: float, w: float, lambda2_1_s: float
-) -> tuple[float, float]:
-    """eq. 17 on floats (inputs not checked): ``L_w^-1 (-lambda2 q_d - L_v(q_d) v / d_c)``."""
+def returning_omega(q_d, d_c_m: float, velocity_body_m_s, lambda2_1_s: float) -> tuple[float, float]:
+    """``omega_2 = [q, r]`` of eq. 17, before saturation: ``L_w^-1 (-lambda2 q_d - L_v(q_d) v / d_c)``; ``q_d`` a
+    pair (rad), ``d_c_m`` > 0 known from navigation (not checked)."""
+    q0, q1 = q_d
     tr = _clamped_trig(q0, q1)
-    c0, c1 = l_v_times(*tr, u, v, w)
+    c0, c1 = l_v_times(*tr, *velocity_body_m_s)
     return l_w_solve(*tr, -lambda2_1_s * q0 - c0 / d_c_m, -lambda2_1_s * q1 - c1 / d_c_m)
-
-
-def returning_rates(q_d, d_c_m: float, velocity_body_m_s, params: SAAParams) -> RateCommand:
-    """Returning law (eq. 17): point the nose at the return waypoint; ``d_c`` is known from navigation."""
-    q0, q1 = _finite("q_d", q_d, (2,)).tolist()
-    u, v, w = _finite("velocity_body_m_s", velocity_body_m_s, (3,)).tolist()
-    d_c = float(_finite("d_c_m", d_c_m, ()))
-    if d_c <= 0.0:
-        raise ValueError(f"d_c_m must be positive, got {d_c_m!r}")
-    return saturate(*returning_omega(q0, q1, d_c, u, v, w, params.lambda2_1_s), params)

@@ -44,7 +44,7 @@ from saa_core.controllers import (
     RateCommand,
     avoidance_omega,
     design_range_m,
-    return_bearing_xyz,
+    return_bearing,
     returning_omega,
     saturate,
 )
@@ -54,8 +54,8 @@ from saa_core.latency import AttitudeHistory
 from saa_core.params import SAAParams
 from saa_core.types import Bearing, OwnState, field_names, floats, frozen_record
 
-_NAN2 = np.full(2, np.nan)
-_NAN2.flags.writeable = False
+NAN_PAIR = np.full(2, np.nan)  # telemetry where a pair is undefined (read only)
+NAN_PAIR.flags.writeable = False
 # The radius is a running sum of eps0 steps; without this slack 0.1 + 25 * 0.01 = 0.35000000000000003 would count
 # as "r > r_th = 0.35" one frame early.
 _RADIUS_SLACK_RAD = 1e-9
@@ -116,12 +116,12 @@ _INACTIVE = dict(
     a_rad=math.nan,
     b_rad=math.nan,
     ellipse_active=False,
-    q=_NAN2,
-    q_dot=_NAN2,
-    q_n=_NAN2,
-    e=_NAN2,
-    de_dt_hat=_NAN2,
-    q_d=_NAN2,
+    q=NAN_PAIR,
+    q_dot=NAN_PAIR,
+    q_n=NAN_PAIR,
+    e=NAN_PAIR,
+    de_dt_hat=NAN_PAIR,
+    q_d=NAN_PAIR,
     forward_in_envelope=False,
     consecutive_misses=0,
     n_dropped=0,
@@ -329,7 +329,7 @@ class Supervisor(TrackingLogic):
         self._on_mode(mode, est, own)
         n0, n1 = frame.aim_rad
         h0, h1 = self._de_dt_hat(est, frame)
-        q_d = _NAN2
+        q_d = NAN_PAIR
         if mode is Mode.MONITOR:
             rates = None
         elif mode is Mode.AVOID:
@@ -388,7 +388,7 @@ class Supervisor(TrackingLogic):
     def _switches(self, frame: EnvelopeFrame) -> Switches:
         inside, deep = frame.nose.inside, frame.depth_rad > self.params.return_tolerance_rad
         trigger = inside and frame.shape.radius_rad > self.params.r_th_rad + _RADIUS_SLACK_RAD
-        return Switches(trigger, leave=not inside or not deep, enter=inside and deep)
+        return Switches(trigger, not inside or not deep, inside and deep)  # (trigger, leave, enter)
 
     def _on_mode(self, mode: Mode, est: BearingEstimate, own: OwnState) -> None:
         """After this frame's transition to ``mode`` (default: nothing)."""
@@ -399,15 +399,15 @@ class Supervisor(TrackingLogic):
 
     def _avoid_rates(self, e0: float, e1: float, h0: float, h1: float, own: OwnState, d_m: float) -> RateCommand:
         """eq. 10 with the servo error ``e`` and ``de/dt_hat``, saturated."""
-        u, v, w = floats(own.velocity_body_m_s)  # finite: the estimator checked
+        velocity = floats(own.velocity_body_m_s)  # finite: the estimator checked
         p = self.params
-        return saturate(*avoidance_omega(e0, e1, h0, h1, u, v, w, p.lambda1_1_s, d_m), p)
+        return saturate(*avoidance_omega((e0, e1), (h0, h1), velocity, p.lambda1_1_s, d_m), p)
 
     def _return_rates(self, own: OwnState, waypoint_ned_m) -> tuple[RateCommand, np.ndarray]:
         """eq. 17 towards the return waypoint, saturated, and the waypoint's bearing q_d."""
         position = _finite_vector("own.position_ned_m", own.position_ned_m, 3)
         attitude = _finite_vector("own attitude (roll, pitch, yaw)", (own.roll_rad, own.pitch_rad, own.yaw_rad), 3)
-        az, el, d_c = return_bearing_xyz(waypoint_ned_m, position, *attitude)
-        u, v, w = _finite_vector("own.velocity_body_m_s", own.velocity_body_m_s, 3)
+        az, el, d_c = return_bearing(waypoint_ned_m, position, *attitude)
+        velocity = _finite_vector("own.velocity_body_m_s", own.velocity_body_m_s, 3)
         p = self.params
-        return saturate(*returning_omega(az, el, d_c, u, v, w, p.lambda2_1_s), p), np.array((az, el))
+        return saturate(*returning_omega((az, el), d_c, velocity, p.lambda2_1_s), p), np.array((az, el))

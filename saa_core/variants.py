@@ -47,7 +47,7 @@ from saa_core.kinematics import line_of_sight_rate
 from saa_core.looming import LoomingEstimator, miss_in_sizes
 from saa_core.params import SAAParams
 from saa_core.supervisor import (
-    _NAN2,
+    NAN_PAIR,
     EnvelopeFrame,
     IntruderTrack,
     Mode,
@@ -66,21 +66,6 @@ class _PassedView:
 
     def in_view(self, azimuth_rad, elevation_rad) -> bool:
         return bool(abs(float(azimuth_rad)) < self.passed_azimuth_rad and abs(float(elevation_rad)) < 1.4)
-
-
-def horizontal_exit(shape: EnvelopeShape) -> float:
-    """Azimuth of the nearer point where the horizontal line through the nose leaves L (the nose is inside L)."""
-    best = math.inf
-    for sign in (1.0, -1.0):
-        lo, hi = 0.0, 0.1
-        while shape.contains((sign * hi, 0.0)) and hi < 2 * math.pi:
-            lo, hi = hi, 2.0 * hi
-        for _ in range(50):
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if shape.contains((sign * mid, 0.0)) else (lo, mid)
-        if hi < abs(best):
-            best = sign * hi
-    return best
 
 
 def _remembering_track(params: SAAParams, camera: PinholeCamera, memory_s: float, passed_azimuth_rad: float):
@@ -243,7 +228,7 @@ class EnvelopeVariant(Supervisor):
         if not self.wait:
             return super()._return_rates(own, waypoint_ned_m)
         level = -self.level_gain_1_s * own.pitch_rad if self.horizontal else 0.0
-        return (saturate(level, 0.0, self.params) if level else RateCommand(0.0, 0.0, False)), _NAN2
+        return (saturate(level, 0.0, self.params) if level else RateCommand(0.0, 0.0, False)), NAN_PAIR
 
     # Looming's geometry.
 

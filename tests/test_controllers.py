@@ -7,13 +7,26 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from saa_core.controllers import avoidance_rates, avoidance_rates_unsaturated, return_bearing, returning_rates
+from saa_core.controllers import avoidance_omega, return_bearing, returning_omega, saturate
 from saa_core.conventions import bearing_from_body, line_of_sight_body
 from saa_core.params import SAAParams
 
 V_B = np.array([20.0, 0.0, 0.0])
 # Limits high enough that the unsaturated law is what is tested.
 FREE = SAAParams(pitch_rate_limit_rad_s=100.0, yaw_rate_limit_rad_s=100.0)
+
+
+def avoidance_rates_unsaturated(e, de_dt_hat, v_b, p: SAAParams) -> np.ndarray:
+    """eq. 10 with the paper's range d_min."""
+    return np.array(avoidance_omega(e, de_dt_hat, v_b, p.lambda1_1_s, p.d_min_m))
+
+
+def avoidance_rates(e, de_dt_hat, v_b, p: SAAParams):
+    return saturate(*avoidance_rates_unsaturated(e, de_dt_hat, v_b, p), p)
+
+
+def returning_rates(q_d, d_c_m, v_b, p: SAAParams):
+    return saturate(*returning_omega(q_d, d_c_m, v_b, p.lambda2_1_s), p)
 
 
 def _bearing_after(p_b: np.ndarray, v_b: np.ndarray, omega_qr: np.ndarray, dt: float) -> np.ndarray:
@@ -99,11 +112,24 @@ def test_rates_saturate_at_the_configured_limits():
     assert abs(cmd.yaw_rate_rad_s) == pytest.approx(0.2) and abs(cmd.pitch_rate_rad_s) == pytest.approx(0.1)
 
 
-def test_non_finite_inputs_raise_naming_the_field():
-    with pytest.raises(ValueError, match="de_dt_hat"):
-        avoidance_rates(np.zeros(2), np.array([np.nan, 0.0]), V_B, SAAParams())
-    with pytest.raises(ValueError, match="d_c_m"):
-        returning_rates(np.zeros(2), 0.0, V_B, SAAParams())
+@pytest.mark.parametrize(
+    ("pitch", "yaw", "expected"),
+    [
+        (0.05, -0.1, (0.05, -0.1, False)),
+        (0.3, 0.0, (0.2, 0.0, True)),  # the pitch limit
+        (-0.01, -1.0, (-0.01, -0.35, True)),  # the yaw limit
+        (-0.2, 0.35, (-0.2, 0.35, False)),  # at the limits exactly: not saturated
+    ],
+)
+def test_saturate_clips_each_axis_to_its_limit(pitch, yaw, expected):
+    p = SAAParams(pitch_rate_limit_rad_s=0.2, yaw_rate_limit_rad_s=0.35)
+    cmd = saturate(pitch, yaw, p)
+    assert tuple(cmd) == expected and (cmd.pitch_rate_rad_s, cmd.yaw_rate_rad_s, cmd.saturated) == expected
+
+
+def test_coincident_waypoint_has_no_return_bearing():
+    with pytest.raises(ValueError, match="coincides"):
+        return_bearing((10.0, 0.0, -5.0), (10.0, 0.0, -5.0), 0.0, 0.0, 0.0)
 
 
 def test_return_bearing_matches_body_geometry():
@@ -111,14 +137,14 @@ def test_return_bearing_matches_body_geometry():
     # By hand: the right wing points south, so north is y_b = -100; the nose (east, tilted up 10 deg) sees the
     # height: x_b = 50 sin 10; body z (down, tilted towards east) gives z_b = -50 cos 10.
     pitch = math.radians(10.0)
-    q_d, d_c = return_bearing(np.array([100.0, 0.0, -50.0]), np.zeros(3), 0.0, pitch, math.pi / 2)
+    *q_d, d_c = return_bearing(np.array([100.0, 0.0, -50.0]), np.zeros(3), 0.0, pitch, math.pi / 2)
     x_b, y_b, z_b = 50.0 * math.sin(pitch), -100.0, -50.0 * math.cos(pitch)
     assert d_c == pytest.approx(math.hypot(100.0, 50.0))
     assert q_d[0] == pytest.approx(math.atan2(y_b, x_b), abs=1e-12)
     assert q_d[1] == pytest.approx(math.atan2(-z_b, math.hypot(x_b, y_b)), abs=1e-12)
     assert q_d[1] > 0.0  # above the host: elevation positive up (eq. 16 read literally in z-down would flip it)
     # Level: straight to the left and atan2(50, 100) up.
-    q_d, _ = return_bearing(np.array([100.0, 0.0, -50.0]), np.zeros(3), 0.0, 0.0, math.pi / 2)
+    *q_d, _ = return_bearing(np.array([100.0, 0.0, -50.0]), np.zeros(3), 0.0, 0.0, math.pi / 2)
     np.testing.assert_allclose(q_d, [-math.pi / 2, math.atan2(50.0, 100.0)], atol=1e-12)
 
 
@@ -134,6 +160,6 @@ def test_returning_law_gives_minus_lambda2_q_d_for_the_waypoint():
 
 
 def test_waypoint_behind_gives_a_finite_saturated_turn_towards_it():
-    q_d, d_c = return_bearing(np.array([-100.0, -10.0, 0.0]), np.zeros(3), 0.0, 0.0, 0.0)
+    *q_d, d_c = return_bearing(np.array([-100.0, -10.0, 0.0]), np.zeros(3), 0.0, 0.0, 0.0)
     cmd = returning_rates(q_d, d_c, V_B, SAAParams())
     assert math.isfinite(cmd.yaw_rate_rad_s) and cmd.yaw_rate_rad_s == pytest.approx(-0.35)

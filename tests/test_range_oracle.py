@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from saa_core.camera import PinholeCamera
-from saa_core.controllers import avoidance_rates, avoidance_rates_unsaturated
+from saa_core.controllers import avoidance_omega, design_range_m
 from saa_core.conventions import bearing_from_body, line_of_sight_body, rotation_body_from_ned
 from saa_core.estimator import BearingEstimator
 from saa_core.params import SAAParams
@@ -41,7 +41,7 @@ def _own(t, pos=(0.0, 0.0, 0.0), pitch=0.0, yaw=0.0, rates=(0.0, 0.0)) -> OwnSta
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, 0.0, -5.0, True, "300"])
 def test_bad_range_raises_naming_range_m(bad):
     with pytest.raises(ValueError, match="range_m"):
-        avoidance_rates(np.zeros(2), np.zeros(2), V_B, FREE, range_m=bad)
+        design_range_m(FREE, bad)
     with pytest.raises(ValueError, match="range_m"):
         BearingEstimator(FREE).step(0.0, Bearing(0.0, 0.0, 0.0), _own(0.0), range_m=bad)
     sup = Supervisor(FREE, PinholeCamera())
@@ -68,12 +68,12 @@ def test_law_with_the_true_range_gives_minus_lambda_e_for_a_point_at_that_range(
     e = np.array([az, el])
     p_b = d * line_of_sight_body(az, el)
     h = 1e-5
-    omega = avoidance_rates_unsaturated(e, np.zeros(2), V_B, FREE, range_m=d)
+    omega = np.array(avoidance_omega(e, np.zeros(2), V_B, FREE.lambda1_1_s, design_range_m(FREE, d)))
     e_dot = (_bearing_after(p_b, omega, h) - e) / h
     np.testing.assert_allclose(e_dot, -FREE.lambda1_1_s * e, atol=1e-4)
     # With d_min instead (and no de/dt estimate) the residue is eq. 13's (1/d - 1/d_min) L_v v, here from geometry:
     # the bearing rate a pure translation gives at range d minus the one it gives at d_min.
-    omega_paper = avoidance_rates_unsaturated(e, np.zeros(2), V_B, FREE)
+    omega_paper = np.array(avoidance_omega(e, np.zeros(2), V_B, FREE.lambda1_1_s, design_range_m(FREE, None)))
     e_dot_paper = (_bearing_after(p_b, omega_paper, h) - e) / h
     translation = lambda r: (_bearing_after(r * line_of_sight_body(az, el), np.zeros(2), h) - e) / h  # noqa: E731
     rho = translation(d) - translation(FREE.d_min_m)

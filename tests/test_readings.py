@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from saa_core.camera import PinholeCamera
-from saa_core.controllers import return_bearing, returning_rates
+from saa_core.controllers import return_bearing, returning_omega, saturate
 from saa_core.logic import make_logic
 from saa_core.params import AFTER_END, SAAParams
 from saa_core.readings import EnvelopeReading
@@ -79,8 +79,8 @@ def test_eq17_continues_the_returning_law_after_the_end():
     for k in range(k_done, len(cmds)):
         t = k * DT
         o = own(t, yaw=0.3)
-        q_d, d_c = return_bearing(WAYPOINT, o.position_ned_m, o.roll_rad, o.pitch_rad, o.yaw_rad)
-        want = returning_rates(q_d, d_c, o.velocity_body_m_s, p)
+        *q_d, d_c = return_bearing(WAYPOINT, o.position_ned_m, o.roll_rad, o.pitch_rad, o.yaw_rad)
+        want = saturate(*returning_omega(q_d, d_c, o.velocity_body_m_s, p.lambda2_1_s), p)
         assert cmds[k].active and cmds[k].returning_after_loss
         assert cmds[k].yaw_rate_rad_s == pytest.approx(want.yaw_rate_rad_s, abs=1e-12)
         assert cmds[k].pitch_rate_rad_s == pytest.approx(want.pitch_rate_rad_s, abs=1e-12)

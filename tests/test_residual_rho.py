@@ -15,7 +15,7 @@ import math
 import numpy as np
 import pytest
 
-from saa_core.controllers import avoidance_rates_unsaturated
+from saa_core.controllers import avoidance_omega
 from saa_core.conventions import bearing_from_body, rotation_body_from_ned
 from saa_core.kinematics import interaction_matrices
 from saa_core.params import SAAParams
@@ -52,7 +52,7 @@ def residual(d_m, az_rad, radius_rad, intruder_speed_m_s):
     v_b = np.array([V, 0.0, 0.0])
     l_v_q, l_w_q = interaction_matrices(*q)
     de_dt_hat = np.array([u, 0.0]) - l_v_q @ v_b / P.d_min_m + (e - q) * growth_rad_s / radius_rad
-    omega = avoidance_rates_unsaturated(e, de_dt_hat, v_b, P)
+    omega = np.array(avoidance_omega(e, de_dt_hat, v_b, P.lambda1_1_s, P.d_min_m))
     assert abs(omega[0]) < 1e-12  # in-plane: yaw only
     e_dot = (feature(H, omega[1]) - feature(-H, omega[1])) / (2 * H)
     measured = e_dot + P.lambda1_1_s * e[0]
