@@ -37,27 +37,17 @@ def interaction_matrices(azimuth_rad: float, elevation_rad: float) -> tuple[np.n
         raise ValueError(f"azimuth_rad must be finite, got {azimuth_rad!r}")
     if not math.isfinite(el):
         raise ValueError(f"elevation_rad must be finite, got {elevation_rad!r}")
-    ca, sa = math.cos(az), math.sin(az)
-    ce, se = math.cos(el), math.sin(el)
-    if ce < _MIN_COS_ELEVATION:
+    tr = trig(az, el)
+    if tr[2] < _MIN_COS_ELEVATION:
         raise ValueError(f"elevation_rad must lie strictly inside (-pi/2, pi/2), got {elevation_rad!r}")
-    l_v = np.array(
-        [
-            [sa / ce, -ca / ce, 0.0],
-            [se * ca, se * sa, ce],
-        ]
-    )
-    l_w = np.array(
-        [
-            [-sa * se / ce, -1.0],
-            [-ca, 0.0],
-        ]
-    )
+    # The columns are the products below on unit vectors: the matrices are a view of the per-frame laws' formulas.
+    l_v = np.array([l_v_times(*tr, *unit) for unit in ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))]).T
+    l_w = np.array([l_w_times(*tr, *unit) for unit in ((1.0, 0.0), (0.0, 1.0))]).T
     return l_v, l_w
 
 
-# Scalar forms of the same products, for the per-frame laws: on 2- and 3-vectors the arithmetic costs less than
-# building the matrices (numpy's small matmuls and math's trig may differ from these in the last bits).
+# The products themselves, for the per-frame laws: on 2- and 3-vectors the arithmetic costs less than building the
+# matrices (numpy's small matmuls may differ from these in the last bits).
 
 
 def trig(azimuth_rad: float, elevation_rad: float) -> tuple[float, float, float, float]:
