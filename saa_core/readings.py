@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 
 from saa_core.supervisor import Command, Mode, Supervisor, validate_step_inputs
-from saa_core.types import Bearing, OwnState, replaced, with_fields
+from saa_core.types import Bearing, OwnState, replaced
 
 _TIME_SLACK_S = 1e-9
 # The held heading: zero body rates, flown in RETURN as a post-end manoeuvre (the same for every frame).
@@ -70,7 +70,7 @@ class EnvelopeReading(Supervisor):
             if t_s - self._t_end_s >= self.params.hold_s - _TIME_SLACK_S:
                 self._t_end_s = math.nan
                 return cmd
-            return with_fields(cmd, _HOLD_FIELDS)
+            return replaced(cmd, **_HOLD_FIELDS)
         # "eq17": the RETURN mode's law, continued
         rates, q_d = self._return_rates(
             own, validate_step_inputs(t_s, waypoint_ned_m, range_m, self.params).waypoint_ned_m

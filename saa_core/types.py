@@ -22,14 +22,8 @@ def frozen_record(cls: type[T], values: dict[str, Any]) -> T:
 
 def replaced(record: T, **changes) -> T:
     """``dataclasses.replace(record, **changes)`` for a record whose ``__init__`` only stores its fields (no
-    ``__post_init__``): built by ``frozen_record``. ``changes`` must name fields of the record (callers pass
-    literals)."""
-    return with_fields(record, changes)
-
-
-def with_fields(record: T, changes: dict[str, Any]) -> T:
-    """``replaced(record, **changes)`` with the changes as a dict (a constant one: no keyword packing), the
-    instance dict filled once."""
+    ``__post_init__``): built by ``frozen_record``, the instance dict filled once. ``changes`` must name fields of
+    the record (callers pass literals)."""
     obj = object.__new__(type(record))
     values = obj.__dict__
     values.update(record.__dict__)
