@@ -23,6 +23,8 @@ import math
 
 import numpy as np
 
+# Bearings are evaluated with the elevation clamped to this: keeps L_w finite if a prediction drifts to the zenith.
+MAX_ABS_ELEVATION_RAD = math.radians(89.0)
 # Below this cos(elevation) the azimuth row blows up; the point is (numerically) straight above or below.
 _MIN_COS_ELEVATION = 1e-9
 
@@ -35,27 +37,17 @@ def interaction_matrices(azimuth_rad: float, elevation_rad: float) -> tuple[np.n
         raise ValueError(f"azimuth_rad must be finite, got {azimuth_rad!r}")
     if not math.isfinite(el):
         raise ValueError(f"elevation_rad must be finite, got {elevation_rad!r}")
-    ca, sa = math.cos(az), math.sin(az)
-    ce, se = math.cos(el), math.sin(el)
-    if ce < _MIN_COS_ELEVATION:
+    tr = trig(az, el)
+    if tr[2] < _MIN_COS_ELEVATION:
         raise ValueError(f"elevation_rad must lie strictly inside (-pi/2, pi/2), got {elevation_rad!r}")
-    l_v = np.array(
-        [
-            [sa / ce, -ca / ce, 0.0],
-            [se * ca, se * sa, ce],
-        ]
-    )
-    l_w = np.array(
-        [
-            [-sa * se / ce, -1.0],
-            [-ca, 0.0],
-        ]
-    )
+    # The columns are the products below on unit vectors: the matrices are a view of the per-frame laws' formulas.
+    l_v = np.array([l_v_times(*tr, *unit) for unit in ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))]).T
+    l_w = np.array([l_w_times(*tr, *unit) for unit in ((1.0, 0.0), (0.0, 1.0))]).T
     return l_v, l_w
 
 
-# Scalar forms of the same products, for the per-frame laws: on 2- and 3-vectors the arithmetic costs less than
-# building the matrices (numpy's small matmuls and math's trig may differ from these in the last bits).
+# The products themselves, for the per-frame laws: on 2- and 3-vectors the arithmetic costs less than building the
+# matrices (numpy's small matmuls may differ from these in the last bits).
 
 
 def trig(azimuth_rad: float, elevation_rad: float) -> tuple[float, float, float, float]:
@@ -77,3 +69,18 @@ def l_w_solve(ca: float, sa: float, ce: float, se: float, b0: float, b1: float) 
     """``[q, r]`` with ``L_w @ [q, r] = [b0, b1]`` (``det L_w = -cos az``, which the caller keeps away from 0)."""
     q_rate = -b1 / ca
     return q_rate, -sa * se / ce * q_rate - b0
+
+
+def line_of_sight_rate(
+    azimuth_rad: float,
+    elevation_rad: float,
+    azimuth_rate_rad_s: float,
+    elevation_rate_rad_s: float,
+    q_rate_rad_s: float,
+    r_rate_rad_s: float,
+) -> tuple[float, float]:
+    """``u = q_dot - L_w(q) [q, r]`` (rad/s, azimuth and elevation components): the bearing rate not caused by
+    the host's own rotation; the elevation clamped to ``MAX_ABS_ELEVATION_RAD`` (inputs not checked)."""
+    el = min(max(elevation_rad, -MAX_ABS_ELEVATION_RAD), MAX_ABS_ELEVATION_RAD)
+    w0, w1 = l_w_times(*trig(azimuth_rad, el), q_rate_rad_s, r_rate_rad_s)
+    return azimuth_rate_rad_s - w0, elevation_rate_rad_s - w1
