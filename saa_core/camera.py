@@ -108,6 +108,11 @@ class PinholeCamera:
         v = self.cy_px - self.fy_px * np.tan(el) / np.cos(az)
         return _scalar_or_array(u), _scalar_or_array(v)
 
+    def pixel_of_body_xyz(self, x_b: float, y_b: float, z_b: float) -> tuple[float, float]:
+        """Pixel ``(u_px, v_px)`` of the body-frame point ``(x_b, y_b, z_b)`` (floats; in front of the camera,
+        ``x_b > 0``, is the caller's check): ``u = cx + fx * y_b / x_b``, ``v = cy + fy * z_b / x_b``."""
+        return self.width_px / 2.0 + self._fx * y_b / x_b, self.height_px / 2.0 + self._fy * z_b / x_b
+
     def pixel_to_bearing(self, u_px, v_px):
         """Bearing ``(azimuth_rad, elevation_rad)`` of the ray through pixel ``(u_px, v_px)``."""
         if _floats(u_px, v_px):

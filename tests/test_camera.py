@@ -49,6 +49,15 @@ def test_camera_matrix_projects_like_bearing_to_pixel():
         np.testing.assert_allclose(uvw[:2] / uvw[2], CAM.bearing_to_pixel(az, el), rtol=0, atol=1e-9)
 
 
+def test_pixel_of_a_body_point_is_the_camera_matrix_projection_and_its_bearings_pixel():
+    rng = np.random.default_rng(12)
+    for p_b in rng.uniform([5.0, -900.0, -600.0], [900.0, 900.0, 600.0], size=(300, 3)):  # in front, x_b > 0
+        x, y, z = (float(c) for c in p_b)
+        uvw = CAM.camera_matrix() @ np.array([y, z, x])
+        assert CAM.pixel_of_body_xyz(x, y, z) == pytest.approx(tuple(uvw[:2] / uvw[2]), abs=1e-9)
+        assert CAM.pixel_of_body_xyz(x, y, z) == pytest.approx(CAM.bearing_to_pixel(*bearing_from_body(p_b)), abs=1e-8)
+
+
 @settings(max_examples=300, deadline=None)
 @given(u=st.floats(-500.0, 2500.0), v=st.floats(-500.0, 1500.0))
 def test_pixel_bearing_pixel_round_trip(u, v):
