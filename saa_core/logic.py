@@ -30,17 +30,34 @@ Output: ``saa_core.supervisor.Command``, every field present, with
       ``radius_rad``, ``q_n``, ``e``, ... NaN where the rule has no envelope) and the drop/gate counters.
 
 ``tests/test_logic_template.py`` checks every name in ``LOGIC_NAMES`` against this contract.
+
+A user's own logic (a plug-in, docs/api.md; worked example: ``examples/saa-example-logic``) is a class with
+    - ``interface_version = LOGIC_INTERFACE_VERSION``: the version of this contract it was written for; a
+      different number is refused before any flight (the contract changed under it);
+    - ``parameters``: a tuple of ``LogicParameter``, the options its constructor takes, each with its default
+      and allowed values; a scenario's ``[logic]`` table is checked against it (``check_logic_options``);
+    - ``__init__(self, params: SAAParams, camera: PinholeCamera, **options)`` and ``step`` as above.
+It is named in a scenario or study as ``[saa] logic = "package.module:Class"`` or by the name of an entry point
+in the group ``saa.logics`` (``study.encounter.logics`` finds it). ``template_command`` builds a ``Command``
+that fills the telemetry a rule has no use for, and ``validate_step_inputs`` makes the checks every ``step``
+makes.
 """
 
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
+import inspect
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
 
 from saa_core.baselines import ConstantBearingRule, FixedTurnRule
 from saa_core.camera import PinholeCamera
 from saa_core.params import SAAParams
 from saa_core.readings import EnvelopeReading
-from saa_core.supervisor import Command
+from saa_core.supervisor import Command, Mode, validate_step_inputs
 from saa_core.types import Bearing, OwnState
 from saa_core.variants import PRESETS as VARIANTS
 from saa_core.variants import variant_factory
@@ -65,10 +82,152 @@ _REGISTRY = {
 LOGIC_NAMES: tuple[str, ...] = tuple(_REGISTRY)
 
 
-def make_logic(name: str, params: SAAParams, camera: PinholeCamera, **options) -> AvoidanceLogic:
-    """A fresh rule by name (one per encounter); ``options`` go to the rule's constructor (baselines, variants)."""
+def make_logic(name: str | type, params: SAAParams, camera: PinholeCamera, **options) -> AvoidanceLogic:
+    """A fresh rule by name, or of a plug-in class (one per encounter); ``options`` go to the rule's constructor
+    (baselines, variants, a plug-in's declared parameters)."""
+    if inspect.isclass(name):
+        return name(params, camera, **options)
     try:
         cls = _REGISTRY[name]
     except KeyError:
         raise ValueError(f"unknown avoidance logic {name!r}; known: {', '.join(LOGIC_NAMES)}") from None
     return cls(params, camera, **options)
+
+
+# --- plug-in logics ------------------------------------------------------------------------------------------------
+
+# Version of the contract above. Raised when a change would break a logic written against it (a new required
+# input, a changed Command field); a plug-in declares the version it was written for.
+LOGIC_INTERFACE_VERSION = 1
+
+__all__ = [
+    "LOGIC_INTERFACE_VERSION",
+    "LOGIC_NAMES",
+    "AvoidanceLogic",
+    "LogicParameter",
+    "check_logic_options",
+    "interface_problem",
+    "make_logic",
+    "template_command",
+    "validate_step_inputs",
+]
+
+
+@dataclass(frozen=True)
+class LogicParameter:
+    """One constructor option a logic declares: name (units in it), default, allowed range or choices, meaning.
+    The kind is the default's type (float, int, bool or str); an int is accepted for a float."""
+
+    name: str
+    default: float | int | bool | str
+    low: float = -math.inf
+    high: float = math.inf
+    choices: tuple[str, ...] = ()
+    doc: str = ""
+
+    @property
+    def allowed(self) -> str:
+        if isinstance(self.default, bool):
+            return "true or false"
+        if isinstance(self.default, str):
+            return "one of " + ", ".join(self.choices) if self.choices else "a string"
+        kind = "an integer" if isinstance(self.default, int) else "a number"
+        return f"{kind} in {self.low:g} .. {self.high:g}"
+
+    def check(self, value: Any) -> Any:
+        """``value`` as the constructor takes it; ``ValueError`` (one line, naming the parameter) otherwise."""
+        default = self.default
+        if isinstance(default, bool):
+            ok = isinstance(value, bool)
+        elif isinstance(default, str):
+            ok = isinstance(value, str) and (not self.choices or value in self.choices)
+        elif isinstance(value, bool) or not isinstance(value, int | float):
+            ok = False
+        else:
+            integer = isinstance(default, int)
+            ok = math.isfinite(value) and self.low <= value <= self.high and (not integer or value == int(value))
+            value = int(value) if integer and ok else float(value) if ok else value
+        if not ok:
+            raise ValueError(f"{self.name} = {value!r} is not allowed; it must be {self.allowed}")
+        return value
+
+
+def interface_problem(cls: Any) -> str:
+    """Why ``cls`` does not implement the plug-in interface (one line), or "" when it does."""
+    if not inspect.isclass(cls):
+        return f"{cls!r} is not a class"
+    version = getattr(cls, "interface_version", None)
+    if version != LOGIC_INTERFACE_VERSION:
+        return (
+            f"{cls.__qualname__}.interface_version = {version!r}; this tool speaks version "
+            f"{LOGIC_INTERFACE_VERSION} of the logic template (saa_core.logic)"
+        )
+    declared = getattr(cls, "parameters", None)
+    if not isinstance(declared, tuple) or not all(isinstance(p, LogicParameter) for p in declared):
+        return f"{cls.__qualname__}.parameters must be a tuple of saa_core.logic.LogicParameter"
+    names = [p.name for p in declared]
+    if len(set(names)) != len(names):
+        return f"{cls.__qualname__}.parameters names a parameter twice: {', '.join(names)}"
+    step = getattr(cls, "step", None)
+    if not callable(step):
+        return f"{cls.__qualname__} has no step(t_s, bearing, own, waypoint_ned_m, range_m=None) method"
+    try:
+        inspect.signature(step).bind(None, 0.0, None, None, None, range_m=None)
+    except TypeError:
+        return f"{cls.__qualname__}.step does not take (t_s, bearing, own, waypoint_ned_m, range_m=None)"
+    return ""
+
+
+def check_logic_options(cls: Any, options: Mapping[str, Any]) -> dict[str, Any]:
+    """Every declared parameter of the plug-in ``cls``, from ``options`` or its default; ``ValueError`` (one line)
+    for an undeclared name or a value its declaration refuses."""
+    declared = {p.name: p for p in cls.parameters}
+    unknown = sorted(set(options) - set(declared))
+    if unknown:
+        known = ", ".join(declared) or "none"
+        raise ValueError(f"{cls.__qualname__} has no parameter {', '.join(unknown)}; its parameters: {known}")
+    return {name: p.check(options[name]) if name in options else p.default for name, p in declared.items()}
+
+
+_NO_TRACK = (math.nan, math.nan)
+
+
+def template_command(
+    t_s: float,
+    mode: Mode,
+    pitch_rate_rad_s: float = 0.0,
+    yaw_rate_rad_s: float = 0.0,
+    *,
+    q=_NO_TRACK,
+    q_dot=_NO_TRACK,
+    saturated: bool = False,
+    consecutive_misses: int = 0,
+    n_dropped: int = 0,
+    n_gated: int = 0,
+) -> Command:
+    """A ``Command`` that meets the template for a rule without an envelope: ``active`` from ``mode`` (AVOID,
+    RETURN), both rates 0.0 unless active, envelope telemetry NaN."""
+    active = mode in (Mode.AVOID, Mode.RETURN)
+    nan2 = np.full(2, math.nan)
+    return Command(
+        t_s=t_s,
+        mode=mode,
+        active=active,
+        pitch_rate_rad_s=float(pitch_rate_rad_s) if active else 0.0,
+        yaw_rate_rad_s=float(yaw_rate_rad_s) if active else 0.0,
+        saturated=bool(saturated) and active,
+        radius_rad=math.nan,
+        a_rad=math.nan,
+        b_rad=math.nan,
+        ellipse_active=False,
+        q=np.asarray(q, dtype=float),
+        q_dot=np.asarray(q_dot, dtype=float),
+        q_n=nan2,
+        e=nan2.copy(),
+        de_dt_hat=nan2.copy(),
+        q_d=nan2.copy(),
+        forward_in_envelope=False,
+        consecutive_misses=consecutive_misses,
+        n_dropped=n_dropped,
+        n_gated=n_gated,
+    )

@@ -1,7 +1,10 @@
-"""Every registered avoidance logic against the template of saa_core.logic, and the baselines' behaviour."""
+"""Every registered avoidance logic (and the worked plug-in example, examples/saa-example-logic) against the
+template of saa_core.logic, and the baselines' behaviour."""
 
 import dataclasses
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,6 +17,12 @@ from saa_core.params import SAAParams
 from saa_core.supervisor import Command, Mode, Supervisor
 from saa_core.types import Bearing, OwnState
 from tests.conftest import own_state
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples" / "saa-example-logic"))
+from saa_example_logic import TurnAwayLogic  # noqa: E402  (the example is not installed in the test venv)
+
+# The shipped logics by name, and the example plug-in by its class (make_logic takes either).
+ALL_LOGICS = pytest.mark.parametrize("name", [*LOGIC_NAMES, TurnAwayLogic], ids=[*LOGIC_NAMES, "plugin:TurnAwayLogic"])
 
 P = SAAParams()
 CAMERA = PinholeCamera()
@@ -75,7 +84,7 @@ def test_registry_names_and_types():
         make_logic("potential_field", P, CAMERA)
 
 
-@pytest.mark.parametrize("name", LOGIC_NAMES)
+@ALL_LOGICS
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_every_logic_meets_the_template_on_hostile_inputs(name, seed):
     # A noisy, drifting track with NaN, None, out-of-view and gated detections, the host turning and pitching.
@@ -109,7 +118,7 @@ def test_every_logic_meets_the_template_on_hostile_inputs(name, seed):
     assert Mode.AVOID in modes and Mode.MONITOR in modes  # the test exercised the active path
 
 
-@pytest.mark.parametrize("name", LOGIC_NAMES)
+@ALL_LOGICS
 def test_nan_during_avoidance_is_never_a_nan_command(name):
     logic = make_logic(name, P, CAMERA)
     cmds = fly_track(logic, [0.0] * 30)
@@ -120,7 +129,7 @@ def test_nan_during_avoidance_is_never_a_nan_command(name):
     assert cmd.active and cmd.n_dropped == 1
 
 
-@pytest.mark.parametrize("name", LOGIC_NAMES)
+@ALL_LOGICS
 @pytest.mark.parametrize("bad", [math.nan, 0.0, -1.0])
 def test_every_logic_rejects_a_bad_range_and_bad_time(name, bad):
     logic = make_logic(name, P, CAMERA)
@@ -133,7 +142,7 @@ def test_every_logic_rejects_a_bad_range_and_bad_time(name, bad):
     assert logic.step(0.0, Bearing(0.0, 0.0, 0.0), own(0.0), WAYPOINT, range_m=500.0).mode is Mode.MONITOR
 
 
-@pytest.mark.parametrize("name", LOGIC_NAMES)
+@ALL_LOGICS
 def test_every_logic_ends_in_done_when_the_intruder_is_lost_then_idles(name):
     logic = make_logic(name, P, CAMERA)
     # A rule with threat memory (saa_core.variants) keeps a track longer; it says how long.

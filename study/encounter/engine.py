@@ -121,11 +121,14 @@ def make_vehicle(init: AircraftInit, scenario: Scenario, role: str, seed: int | 
 
 def make_logic(scenario: Scenario, camera: PinholeCamera, options: dict | None = None):
     """The onboard avoidance logic by its ``saa_core.logic`` name ("envelope": the paper's supervisor, with the
-    post-end reading of ``saa.after_end``; the baselines; the variants). ``options`` go to the rule's constructor
-    (a variant's parameters, e.g. when a study tunes them)."""
+    post-end reading of ``saa.after_end``; the baselines; the variants) or a user's plug-in class with its checked
+    ``[logic]`` parameters. ``options`` go to the rule's constructor (a variant's parameters, e.g. when a study
+    tunes them)."""
     from saa_core.logic import make_logic as make_saa_logic
+    from study.encounter.logics import logic_class
 
-    return make_saa_logic(scenario.logic.value, scenario.saa, camera, **(options or {}))
+    options = {**scenario.logic_options, **(options or {})}
+    return make_saa_logic(logic_class(scenario.logic), scenario.saa, camera, **options)
 
 
 def fly_straight(vehicle: Vehicle, init: AircraftInit) -> None:

@@ -3,7 +3,8 @@
 A scenario names two aircraft initial states, the SAA parameters, the camera sensor, the autopilot mode and the
 stress options (``docs/stress-options.md``): the intruder's behaviour (``[intruder]``), the atmosphere (steady
 wind, turbulence) and three onboard-pipeline choices read from ``[saa]`` (``logic``, ``roll_compensation``,
-``range_oracle``). Every field, its allowed values and its default are in ``study.encounter.schema``.
+``range_oracle``); ``logic`` may name a user's plug-in, whose declared parameters ``[logic]`` sets
+(``study.encounter.logics``). Every field, its allowed values and its default are in ``study.encounter.schema``.
 
 ``build_scenario`` is the one way to make a ``Scenario``: the loader (a TOML file), the Monte Carlo
 (``study.mc.flight``, a study arm) and the paper's reference set-up (``study.encounter.reference``) all call it.
@@ -22,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from saa_core.params import SAAParams
-from study.encounter import flyable, schema
+from study.encounter import flyable, logics, schema
 from study.encounter.clock import FrameRateError, check_frame_rate
 from study.encounter.intruder import Behaviour, IntruderManeuver
 from study.encounter.schema import Logic, ScenarioError, Turbulence
@@ -43,7 +44,7 @@ __all__ = [
 ]
 
 SCENARIO_DIR = Path(__file__).resolve().parents[1] / "scenarios"
-OPTION_GROUPS = ("saa", "sensor", "autopilot", "intruder", "atmosphere")
+OPTION_GROUPS = ("saa", "sensor", "autopilot", "intruder", "atmosphere", "logic")
 
 
 @dataclass(frozen=True)
@@ -90,7 +91,8 @@ class Scenario:
     # Stress options (docs/stress-options.md); the defaults are the paper's assumptions.
     intruder_maneuver: IntruderManeuver = field(default_factory=IntruderManeuver)
     atmosphere: Atmosphere = field(default_factory=Atmosphere)
-    logic: Logic = Logic.ENVELOPE  # "envelope" is the paper's method
+    logic: Logic | logics.PluginLogic = Logic.ENVELOPE  # "envelope" is the paper's method; or a user's plug-in
+    logic_options: dict[str, Any] = field(default_factory=dict)  # a plug-in's parameters, checked by its schema
     roll_compensation: bool = False  # de-rotate detections and own state into a level-wings frame
     range_oracle: bool = False  # hand the SAA the true range instead of d_min (an upper bound of range knowledge)
     # the host's planned path through these NED waypoints (m) after its start, segment by segment; () = the
@@ -103,9 +105,9 @@ class Scenario:
             ("dynamics", FlightModel),
             ("intruder_behaviour", Behaviour),
             ("turn_mode", TurnMode),
-            ("logic", Logic),
         ):
             object.__setattr__(self, name, kind(getattr(self, name)))
+        object.__setattr__(self, "logic", logics.resolve_logic(f"{self.source}: [saa]: logic", self.logic))
         # One owner of the SAA rate: the camera's frame rate (one supervisor step per frame).
         if self.saa.saa_rate_hz != self.sensor.frame_rate_hz:
             raise ScenarioError(
@@ -145,6 +147,7 @@ def build_scenario(
 
     behaviour, maneuver, span_m = _intruder_options(source, tables["intruder"], intruder)
     pipeline, saa, sensor = _onboard_options(source, tables["saa"], tables["sensor"])
+    logic_options = logics.logic_options(source, pipeline["logic"], tables["logic"])
     autopilot = _read_table(source, "autopilot", tables["autopilot"], schema.AUTOPILOT)
     scenario = Scenario(
         name=name,
@@ -170,6 +173,7 @@ def build_scenario(
         intruder_maneuver=maneuver,
         atmosphere=_atmosphere(source, tables["atmosphere"]),
         logic=pipeline["logic"],
+        logic_options=logic_options,
         roll_compensation=pipeline["roll_compensation"],
         range_oracle=pipeline["range_oracle"],
         host_waypoints_ned_m=schema.route(f"{source}: [host]", host.position_ned_m, host_waypoints_ned_m),

@@ -7,8 +7,10 @@ tables below. Choices become enums here, at the boundary; nothing further in rea
 
 ``[saa]`` and ``[sensor]`` hold the fields of ``SAAParams`` and ``SensorParams``, which check their own ranges
 (``Param``); ``[saa]`` also holds three pipeline choices that are not SAA parameters (logic, roll_compensation,
-range_oracle). The SAA frame rate has one owner, ``[sensor] frame_rate_hz`` (one SAA update per camera frame):
-``saa_rate_hz`` follows it and may only be written equal to it.
+range_oracle). ``logic`` names a shipped logic or a user's plug-in (``study.encounter.logics``), whose declared
+parameters a scenario sets in ``[logic]`` (a study arm: ``logic.NAME``). The SAA frame rate has one owner,
+``[sensor] frame_rate_hz`` (one SAA update per camera frame): ``saa_rate_hz`` follows it and may only be written
+equal to it.
 """
 
 from __future__ import annotations
@@ -33,7 +35,8 @@ class ScenarioError(SAAStudyError, ValueError):
 
 
 class Logic(enum.StrEnum):
-    """The onboard avoidance logic (``[saa] logic``): the paper's method or a baseline of ``saa_core.logic``."""
+    """The shipped onboard avoidance logics (``[saa] logic``): the paper's method, the baselines and variants of
+    ``saa_core.logic``; any other name is a plug-in (``study.encounter.logics``)."""
 
     ENVELOPE = "envelope"
     FIXED_TURN = "fixed_turn"
@@ -117,6 +120,33 @@ class Text:
             return str(value)
         if not isinstance(value, str) or not value:
             raise ScenarioError(f"{where}: {name} must be a non-empty string, got {value!r}")
+        return value
+
+
+@dataclass(frozen=True)
+class LogicName:
+    """``[saa] logic``: a shipped ``Logic``, an entry point of group ``saa.logics`` or ``package.module:Class``."""
+
+    default: Any = REQUIRED
+    allowed: str = "one of " + ", ".join(Logic) + ", an entry point of group saa.logics, or package.module:Class"
+
+    def parse(self, where: str, name: str, value: Any):
+        from study.encounter.logics import resolve_logic  # a plug-in is imported only when one is named
+
+        return resolve_logic(f"{where}: {name}", value)
+
+
+@dataclass(frozen=True)
+class LogicOption:
+    """One ``[logic]`` parameter: a plain value here; the logic's own declared schema checks it when the
+    scenario is built (``study.encounter.logics.logic_options``)."""
+
+    default: Any = REQUIRED
+    allowed: str = "a parameter the logic declares (true/false, a number or a string)"
+
+    def parse(self, where: str, name: str, value: Any) -> Any:
+        if not isinstance(value, bool | int | float | str):
+            raise ScenarioError(f"{where}: {name} = {value!r} is not allowed; it must be {self.allowed}")
         return value
 
 
@@ -252,7 +282,7 @@ AUTOPILOT = {
 }
 # [saa]: the onboard pipeline's choices, then every SAAParams field.
 PIPELINE = {
-    "logic": Choice(Logic, Logic.ENVELOPE),
+    "logic": LogicName(Logic.ENVELOPE),
     "roll_compensation": Flag(False),  # de-rotate detections and own state into a level-wings frame
     "range_oracle": Flag(False),  # hand the SAA the true range instead of d_min (an upper bound of range knowledge)
 }
@@ -277,7 +307,9 @@ TABLES = {
     "sensor": SENSOR,
     "autopilot": AUTOPILOT,
     "atmosphere": ATMOSPHERE,
+    "logic": {},  # a plug-in's declared parameters (any name; checked by the logic's schema)
 }
+LOGIC_OPTION = LogicOption()
 # What a study arm may override (``group.field``): the options of a scenario, not where its aircraft start, not
 # the SAA switch (an arm's saa_enabled) and not saa_rate_hz, which follows sensor.frame_rate_hz.
 OPTION_GROUPS = {
@@ -286,6 +318,7 @@ OPTION_GROUPS = {
     "autopilot": AUTOPILOT,
     "intruder": INTRUDER,
     "atmosphere": ATMOSPHERE,
+    "logic": {},  # logic.NAME: any parameter the arm's logic declares
 }
 NOT_OVERRIDABLE = {
     "intruder.span_m": "the intruder's span is its aircraft model's",
@@ -301,7 +334,7 @@ def option_names() -> list[str]:
         for group, spec in OPTION_GROUPS.items()
         for name in spec
         if f"{group}.{name}" not in NOT_OVERRIDABLE
-    ]
+    ] + ["logic.NAME"]
 
 
 def check_option(where: str, name: str, value: Any) -> Any:
@@ -309,6 +342,8 @@ def check_option(where: str, name: str, value: Any) -> Any:
     if name in NOT_OVERRIDABLE:
         raise ScenarioError(f"{where}: {name} cannot be set by a study arm; {NOT_OVERRIDABLE[name]}")
     group, _, key = name.partition(".")
+    if group == "logic" and key.isidentifier():
+        return LOGIC_OPTION.parse(where, name, value)
     spec = OPTION_GROUPS.get(group, {}).get(key)
     if spec is None:
         raise ScenarioError(f"{where}: unknown parameter {name!r}; allowed: {', '.join(option_names())}")

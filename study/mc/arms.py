@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from study.encounter import schema
+from study.encounter.logics import PluginLogic, logic_options, resolve_logic
 from study.mc.distributions import DistributionError, parse_distribution
 
 UNEQUIPPED = "unequipped"
@@ -67,7 +68,7 @@ def check_override(where: str, name: str, value: Any) -> Any:
     if name in STUDY_ONLY:
         return STUDY_ONLY[name].parse(where, name, value)
     checked = schema.check_option(where, name, value)
-    return checked.value if isinstance(checked, enum.Enum) else checked
+    return checked.value if isinstance(checked, enum.Enum | PluginLogic) else checked
 
 
 def _check_overrides(where: str, overrides: dict[str, Any]) -> dict[str, Any]:
@@ -80,6 +81,9 @@ def _check_saa_combination(where: str, overrides: dict[str, Any]) -> None:
     from study.world.sensing.sensor_params import SensorParams
 
     groups = split_overrides(overrides)
+    # A plug-in logic's parameters are checked by its own declared schema, before any flight.
+    logic = resolve_logic(f"{where}: saa.logic", groups["saa"].get("logic", "envelope"))
+    logic_options(where, logic, groups["logic"])
     saa = {k: v for k, v in groups["saa"].items() if k not in PIPELINE_KEYS}
     try:
         SAAParams().replace(**saa)

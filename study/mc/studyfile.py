@@ -50,6 +50,7 @@ TOP_LEVEL = (
     "autopilot",
     "intruder",
     "atmosphere",
+    "logic",  # a plug-in logic's parameters (study.encounter.logics)
     "arm",
     "sweep",
 )
