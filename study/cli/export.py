@@ -2,6 +2,9 @@
 
 With ``--timeseries RUN_ID ...`` or ``--timeseries-worst N`` the chosen runs are re-flown from their stored seeds
 and the files hold their time series instead: one row per logged frame (``study.mc.refly.timeseries``).
+
+With ``--run RUN_ID`` and ``--acmi`` / ``--kml`` / ``--daa`` / ``--daa-equipped`` the run is re-flown (with the
+unequipped run of its encounter) and written for Tacview, Google Earth and DAIDALUS (``study.encounter.exports``).
 """
 
 from __future__ import annotations
@@ -43,13 +46,24 @@ def register(sub) -> None:
         metavar="N",
         help="re-fly the N equipped runs with the smallest minimum separation and write their time series",
     )
+    p.add_argument("--run", type=int, default=None, metavar="RUN_ID", help="re-fly this run for the files below")
+    p.add_argument("--acmi", default=None, help="with --run: a Tacview ACMI file (the unequipped host beside it)")
+    p.add_argument("--kml", default=None, help="with --run: a KML file for Google Earth (tracks, closest approach)")
+    p.add_argument("--daa", default=None, help="with --run: the encounter's unequipped flight as a DAIDALUS .daa")
+    p.add_argument("--daa-equipped", default=None, help="with --run: the run's equipped flight as a DAIDALUS .daa")
     p.set_defaults(func=_run)
+
+
+VIEWER_FLAGS = ("acmi", "kml", "daa", "daa_equipped")
 
 
 def _run(args) -> int:
     from study.mc.stats import format_summary, summarize
     from study.mc.store import export, load_results
 
+    viewers = [f for f in VIEWER_FLAGS if getattr(args, f)]
+    if viewers or args.run is not None:
+        return _viewer_files(args, viewers)
     if not (args.csv or args.parquet or args.summary or args.encounters):
         print("saa export: give --csv, --parquet, --encounters and/or --summary", file=sys.stderr)
         return 2
@@ -135,3 +149,37 @@ def _timeseries(args):
         if warning:
             print(warning, file=sys.stderr)
     return pd.concat([timeseries(r) for r in results], ignore_index=True) if results else pd.DataFrame()
+
+
+def _viewer_files(args, viewers: list[str]) -> int:
+    """``--run ID`` with ``--acmi`` / ``--kml`` / ``--daa`` / ``--daa-equipped``: the run re-flown from its seed,
+    with the unequipped run of the same encounter when stored, written for the field's viewers."""
+    from study.encounter.exports import write_exports
+    from study.mc import store
+    from study.mc.refly import mismatch_warning, refly
+    from study.outputs import check_output
+
+    if args.run is None or not viewers or args.csv or args.parquet or args.timeseries or args.timeseries_worst:
+        print("saa export: --acmi / --kml / --daa / --daa-equipped go with --run RUN_ID (and alone)", file=sys.stderr)
+        return 2
+    try:
+        store.require_runs(args.results)
+        for flag in viewers:
+            check_output(getattr(args, flag), [args.results], f"--{flag.replace('_', '-')}")
+        result = refly(args.results, args.run)
+        twin = None
+        if result.saa_enabled:
+            twin_id = store.run_id_of(args.results, result.extra["encounter_index"], 0)
+            twin = refly(args.results, twin_id) if twin_id is not None else None
+        on, off = (result, twin) if result.saa_enabled else (None, result)
+        for r in (on, off):
+            warning = mismatch_warning(r) if r is not None else None
+            if warning:
+                print(warning, file=sys.stderr)
+        written = write_exports(on, off, **{f: getattr(args, f) for f in VIEWER_FLAGS})
+    except (FileNotFoundError, KeyError, store.StoreError, ValueError) as exc:
+        print(f"saa export: {str(exc).strip(chr(34) + chr(39))}", file=sys.stderr)
+        return 2
+    for path in written:
+        print(f"{path}: run {args.run} (encounter {result.extra['encounter_index']}, arm {result.extra['arm']!r})")
+    return 0

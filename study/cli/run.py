@@ -15,6 +15,10 @@ def register(sub) -> None:
     p.add_argument("--turn-mode", choices=("skid", "bank"), help="override the autopilot's turn mode")
     p.add_argument("--seed", type=int, help="override the scenario's seed")
     p.add_argument("--no-baseline", action="store_true", help="do not fly the unequipped (SAA off) comparison")
+    p.add_argument("--acmi", type=Path, help="write a Tacview ACMI file (SAA on, the SAA-off host beside it)")
+    p.add_argument("--kml", type=Path, help="write a KML file for Google Earth: both tracks, the closest approach")
+    p.add_argument("--daa", type=Path, help="write the SAA-off flight as a DAIDALUS .daa traffic file")
+    p.add_argument("--daa-equipped", type=Path, help="write the SAA-on flight as a DAIDALUS .daa traffic file")
     p.set_defaults(func=_run)
 
 
@@ -28,6 +32,11 @@ def _run(args) -> int:
         if args.report:
             check_output(args.report, [scenario.source], "--report PDF")
             check_output(args.report.with_suffix(""), [scenario.source], "PNG folder of --report", folder=True)
+        for flag in ("acmi", "kml", "daa", "daa_equipped"):
+            if getattr(args, flag):
+                check_output(getattr(args, flag), [scenario.source], f"--{flag.replace('_', '-')}")
+        if args.daa and args.no_baseline:
+            raise ScenarioError("--daa writes the SAA-off flight, which --no-baseline does not fly")
     except ScenarioError as exc:
         print(f"saa run: {exc}", file=sys.stderr)
         return 2
@@ -49,7 +58,16 @@ def _run(args) -> int:
             lambda pdf, png: write_encounter_report(on, off, pdf, png_dir=png), args.report, args.report.with_suffix("")
         )
         print(f"report: {args.report} ({len(paths)} files)")
+    _viewer_files(args, on, off)
     return 0
+
+
+def _viewer_files(args, on, off) -> None:
+    from study.encounter.exports import write_exports
+
+    files = dict(acmi=args.acmi, kml=args.kml, daa=args.daa, daa_equipped=args.daa_equipped)
+    for path in write_exports(on, off, **files):
+        print(f"{path}: written")
 
 
 def format_summary(scenario, on, off) -> str:

@@ -107,10 +107,12 @@ def mismatch_warning(result) -> str | None:
 
 # -- time series -------------------------------------------------------------------------------------------------
 def timeseries(result) -> pd.DataFrame:
-    """One row per logged frame of an ``EncounterResult``: time, both aircraft's positions and attitudes, the
+    """One row per logged frame of an ``EncounterResult``: time, both aircraft's positions (local NED, and
+    latitude / longitude / altitude MSL: ``study.encounter.exports.geodetic``) and attitudes, the
     host's rates, air data and surfaces, the true bearing, detections, SAA mode, commands and envelope; plus
     ``separation_m`` (3-D, at the frame) and ``path_deviation_m``. The run's ids (``extra``) lead each row."""
     from study.encounter import metrics
+    from study.encounter.exports.geodetic import geodetic_columns
     from study.encounter.log import series_fields
 
     log = result.log
@@ -131,6 +133,7 @@ def timeseries(result) -> pd.DataFrame:
         cols[name] = list(getattr(log, name))
     for name, values in sorted(log.surfaces.items()):
         cols[f"surface_{name}"] = np.asarray(values, dtype=float)
+    cols.update(geodetic_columns(result))  # latitude, longitude, altitude MSL of both aircraft
     rel = np.asarray(log.intruder_position_ned_m, dtype=float) - np.asarray(log.host_position_ned_m, dtype=float)
     cols["separation_m"] = np.linalg.norm(rel, axis=1)
     cols["path_deviation_m"] = metrics.planned_path_deviation_m(log)  # the stored metric's, wind included
