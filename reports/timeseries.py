@@ -21,12 +21,21 @@ def _finite(x) -> bool:
     return isinstance(x, float | int) and not isinstance(x, bool) and math.isfinite(x)
 
 
+AVOIDING_LABEL = "SAA avoiding (the table's avoidance start-stop)"
+AFTER_LOSS_LABEL = "SAA flying on after the intruder is lost (not counted as avoidance)"
+
+
 def shade_avoidance(ax, log, label: bool = True) -> None:
-    """Shade the intervals during which the SAA flew its own commands."""
-    for j, (start, stop) in enumerate(m.avoidance_intervals(log.t_s, log.saa_active)):
-        ax.axvspan(
-            start, stop, color=style.AVOID_SHADE, alpha=0.45, lw=0, label="SAA active" if (label and j == 0) else None
-        )
+    """Shade the intervals during which the SAA flew its own commands: its avoidance as the metrics count it (the
+    report table's avoidance start and stop), and, lighter and hatched, a manoeuvre after the SAA ended
+    (``saa_core.readings``, e.g. the reference reading's heading hold), which the metrics leave out."""
+    active = np.asarray(log.saa_active, dtype=bool)
+    after = np.zeros_like(active) if log.saa_after_loss is None else np.asarray(log.saa_after_loss, dtype=bool)
+    shades = ((active & ~after, 0.45, None, AVOIDING_LABEL), (active & after, 0.2, "//", AFTER_LOSS_LABEL))
+    for mask, alpha, hatch, text in shades:
+        for j, (start, stop) in enumerate(m.avoidance_intervals(log.t_s, mask)):
+            tag = text if (label and j == 0) else None
+            ax.axvspan(start, stop, color=style.AVOID_SHADE, alpha=alpha, hatch=hatch, lw=0, label=tag)
 
 
 def _on_off(result) -> str:

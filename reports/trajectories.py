@@ -79,16 +79,28 @@ def trajectory_3d_figure(result_on, result_off=None):
     ax.set_xlabel("east (m)")
     ax.set_ylabel("north (m)")
     ax.set_zlabel("altitude (m)")
-    spans = [np.ptp(np.concatenate([x, y])) for x, y in ((e, ie), (n, inn), (a, ia))]
-    horizontal = max(spans[0], spans[1], 1.0)
-    ax.set_box_aspect(
-        (max(spans[0], 0.4 * horizontal), max(spans[1], 0.4 * horizontal), max(spans[2], 0.3 * horizontal))
-    )
+    tracks = [(e, n, a), (ie, inn, ia)]
+    if result_off is not None:
+        tracks.append(east_north_altitude(result_off.log.host_position_ned_m))
+    equal_scale_3d(ax, *(np.concatenate(axis) for axis in zip(*tracks, strict=True)))
     for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
         axis.set_major_locator(MaxNLocator(5))
     ax.view_init(elev=25, azim=-60)
     ax.legend(loc="upper left")
     return fig
+
+
+def equal_scale_3d(ax, east_m, north_m, altitude_m, min_fraction: float = 0.15) -> None:
+    """One metre is as long on every axis: each axis spans its data (at least ``min_fraction`` of the largest
+    span, centred, so that a flat flight keeps a readable box) and the box's sides are those spans."""
+    values = [np.asarray(v, dtype=float) for v in (east_m, north_m, altitude_m)]
+    spans = [float(np.nanmax(v) - np.nanmin(v)) for v in values]
+    floor = max(max(spans), 1.0) * min_fraction
+    ranges = [max(s, floor) for s in spans]
+    for setter, v, r in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), values, ranges, strict=True):
+        centre = 0.5 * (np.nanmin(v) + np.nanmax(v))
+        setter(centre - r / 2, centre + r / 2)
+    ax.set_box_aspect(ranges)
 
 
 def host_label(result) -> str:

@@ -5,13 +5,13 @@ from __future__ import annotations
 import math
 import sys
 
-MODELS = {"host": "host_uav", "c172p": "c172p"}
-DEFAULT_AIRSPEED_M_S = {"host": 20.0, "c172p": 50.0}
+MODELS = {"host_uav": "host_uav", "c172p": "c172p"}  # the aircraft/ names, as scenarios and studies spell them
+DEFAULT_AIRSPEED_M_S = {"host_uav": 20.0, "c172p": 50.0}
 
 
 def register(sub) -> None:
     p = sub.add_parser("fly", help="fly a trimmed JSBSim aircraft and print a summary of the flight")
-    p.add_argument("--aircraft", choices=sorted(MODELS), default="host")
+    p.add_argument("--aircraft", choices=sorted(MODELS), default="host_uav")
     p.add_argument("--seconds", type=float, default=60.0, help="flight time, s")
     p.add_argument("--turn-mode", choices=("skid", "bank"), default="skid", help="host only")
     p.add_argument("--airspeed", type=float, default=None, help="trim airspeed, m/s (host 20: the paper's; c172p 50)")

@@ -63,7 +63,7 @@ def _run(args) -> int:
         print(f"{args.results} holds runs of {len(identities)} codes: " + "; ".join(identities))
     if args.stress:
         return _stress(args)
-    pairs = refly_worst(args.results, args.worst, arm=args.arm) if args.worst else []
+    pairs = refly_worst(args.results, args.worst, arm=args.arm, progress=_progress("re-flying")) if args.worst else []
     for on, off in pairs:
         for result in (on, off):
             warning = mismatch_warning(result) if result is not None else None
@@ -85,7 +85,7 @@ def _stress(args) -> int:
 
     arms = [a["name"] for a in stored_arms(args.results) if a["saa_enabled"]]
     pairs = []
-    for name in arms:
+    for name in _progress("re-flying the worst run of each arm")(arms) if args.worst else arms:
         for on, off in refly_worst(args.results, min(args.worst, 1), arm=name) if args.worst else []:
             warning = mismatch_warning(on)
             if warning:
@@ -96,3 +96,10 @@ def _stress(args) -> int:
     )
     print(f"{args.out}: stress report ({len(paths) - 1} PNGs), worst encounter of {len(pairs)} arms re-flown")
     return 0
+
+
+def _progress(what: str):
+    """A progress bar on stderr for the re-flights (a worst run takes seconds, with its unequipped twin)."""
+    from tqdm import tqdm
+
+    return lambda items: tqdm(items, desc=what, unit="run", file=sys.stderr, leave=False)

@@ -51,12 +51,15 @@ def refly(path: str | Path, run_id: int):
     return fly_spec(store.refly_spec(path, run_id))
 
 
-def refly_worst(path: str | Path, n: int = 3, arm: str | None = None, baseline: bool = True) -> list[tuple]:
+def refly_worst(
+    path: str | Path, n: int = 3, arm: str | None = None, baseline: bool = True, progress=None
+) -> list[tuple]:
     """The ``n`` equipped runs with the smallest minimum separation (of one arm if named), worst first, each
     flown again as ``(result, unequipped_result_or_None)``: the unequipped run of the same encounter, if stored
-    and ``baseline``, is flown too for comparison."""
+    and ``baseline``, is flown too for comparison. ``progress`` wraps the list of runs (e.g. ``tqdm``)."""
     pairs = []
-    for spec in store.worst_runs(path, n, arm=arm, saa_enabled=True):
+    specs = store.worst_runs(path, n, arm=arm, saa_enabled=True)
+    for spec in progress(specs) if progress is not None else specs:
         result = fly_spec(spec)
         twin = store.run_id_of(path, spec["encounter_index"], 0) if baseline else None
         pairs.append((result, refly(path, twin) if twin is not None else None))
