@@ -139,7 +139,8 @@ def test_the_installed_example_flies_through_saa_mc_beside_the_shipped_logics(fl
 def test_a_failing_user_logic_is_a_failed_run_with_its_message_not_a_crashed_study(flown):
     broken = flown[flown["arm_name"] == "broken plug-in"]
     assert list(broken["status"]) == ["failed", "failed"]
-    assert broken["error"].str.contains("ZeroDivisionError: user bug at t = 3 s").all()
+    message = "LogicFailed: logic .broken_logic:FailsLater. failed at t = 3.10 s: ZeroDivisionError: user bug"
+    assert broken["error"].str.contains(message).all()
 
 
 BAD = [
@@ -185,3 +186,13 @@ def test_a_scenario_names_a_plugin_by_import_path_with_its_parameters(write_toml
     assert sc.logic_options == {"turn_rate_rad_s": 0.25, "clear_azimuth_rad": 0.6, "persist_frames": 5}
     with pytest.raises(ScenarioError, match=r"case.toml: \[logic\] clear_azimuth_rad = 3.0 is not allowed"):
         load_scenario(write_toml(text + "\n[logic]\nclear_azimuth_rad = 3.0\n"))
+
+
+def test_saa_run_with_a_failing_user_logic_ends_in_one_line_naming_it(plugin_path, tmp_path):
+    base = (ROOT / "study" / "scenarios" / "paper-1-head-on.toml").read_text()
+    (tmp_path / "broken.toml").write_text(base.replace("[saa]", '[saa]\nlogic = "broken_logic:FailsLater"', 1))
+    run = saa(plugin_path, "run", "broken.toml", "--dynamics", "kinematic", "--no-baseline", cwd=tmp_path)
+    assert run.returncode == 2
+    assert run.stderr.strip().splitlines() == [
+        "saa run: logic 'broken_logic:FailsLater' failed at t = 3.10 s: ZeroDivisionError: user bug at t = 3 s"
+    ]

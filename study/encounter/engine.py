@@ -125,10 +125,16 @@ def make_logic(scenario: Scenario, camera: PinholeCamera, options: dict | None =
     ``[logic]`` parameters. ``options`` go to the rule's constructor (a variant's parameters, e.g. when a study
     tunes them)."""
     from saa_core.logic import make_logic as make_saa_logic
-    from study.encounter.logics import logic_class
+    from study.encounter.logics import LogicFailed, PluginLogic, guarded, logic_class
 
     options = {**scenario.logic_options, **(options or {})}
-    return make_saa_logic(logic_class(scenario.logic), scenario.saa, camera, **options)
+    try:
+        logic = make_saa_logic(logic_class(scenario.logic), scenario.saa, camera, **options)
+    except Exception as exc:
+        if not isinstance(scenario.logic, PluginLogic):  # a shipped logic: this tool's bug, as it is
+            raise
+        raise LogicFailed(f"logic {scenario.logic.value!r} failed to start: {type(exc).__name__}: {exc}") from exc
+    return guarded(scenario.logic, logic)
 
 
 def fly_straight(vehicle: Vehicle, init: AircraftInit) -> None:

@@ -20,6 +20,7 @@ from typing import Any
 
 from saa_core.logic import check_logic_options, interface_problem
 from study.encounter.schema import Logic, ScenarioError
+from study.errors import SAAStudyError
 
 ENTRY_POINT_GROUP = "saa.logics"
 
@@ -97,6 +98,29 @@ def logic_options(where: str, logic: Logic | PluginLogic, options: Mapping[str, 
         return check_logic_options(logic.cls, options)
     except ValueError as exc:
         raise ScenarioError(f"{where}: [logic] {exc}") from None
+
+
+class LogicFailed(SAAStudyError):
+    """A user's logic raised: the run fails with this message (a study stores it; ``saa run`` prints it)."""
+
+
+class GuardedLogic:
+    """A plug-in's instance, its exceptions re-raised as ``LogicFailed`` naming the logic and the time."""
+
+    def __init__(self, name: str, logic) -> None:
+        self.name, self.logic = name, logic
+
+    def step(self, t_s, bearing, own, waypoint_ned_m, range_m=None):
+        try:
+            return self.logic.step(t_s, bearing, own, waypoint_ned_m, range_m)
+        except Exception as exc:
+            raise LogicFailed(f"logic {self.name!r} failed at t = {t_s:.2f} s: {type(exc).__name__}: {exc}") from exc
+
+
+def guarded(logic: Logic | PluginLogic, instance):
+    """A plug-in's instance behind ``GuardedLogic``; a shipped logic's as it is (its errors are bugs of this
+    tool and keep their own traceback)."""
+    return GuardedLogic(logic.name, instance) if isinstance(logic, PluginLogic) else instance
 
 
 def logic_class(logic: Logic | PluginLogic):
