@@ -29,7 +29,8 @@ Output: ``saa_core.supervisor.Command``, every field present, with
     - telemetry (``q``, ``q_dot``: the estimator's bearing and rate, or NaN without a track; envelope fields
       ``radius_rad``, ``q_n``, ``e``, ... NaN where the rule has no envelope) and the drop/gate counters.
 
-``tests/test_logic_template.py`` checks every name in ``LOGIC_NAMES`` against this contract.
+``tests/test_logic_template.py`` checks every name in ``LOGIC_NAMES``, and the worked plug-in example, against this
+contract.
 
 A user's own logic (a plug-in, docs/api.md; worked example: ``examples/saa-example-logic``) is a class with
     - ``interface_version = LOGIC_INTERFACE_VERSION``: the version of this contract it was written for; a
@@ -61,6 +62,18 @@ from saa_core.supervisor import Command, Mode, validate_step_inputs
 from saa_core.types import Bearing, OwnState
 from saa_core.variants import PRESETS as VARIANTS
 from saa_core.variants import variant_factory
+
+__all__ = [
+    "LOGIC_INTERFACE_VERSION",
+    "LOGIC_NAMES",
+    "AvoidanceLogic",
+    "LogicParameter",
+    "check_logic_options",
+    "interface_problem",
+    "make_logic",
+    "template_command",
+    "validate_step_inputs",
+]
 
 
 @runtime_checkable
@@ -99,18 +112,6 @@ def make_logic(name: str | type, params: SAAParams, camera: PinholeCamera, **opt
 # Version of the contract above. Raised when a change would break a logic written against it (a new required
 # input, a changed Command field); a plug-in declares the version it was written for.
 LOGIC_INTERFACE_VERSION = 1
-
-__all__ = [
-    "LOGIC_INTERFACE_VERSION",
-    "LOGIC_NAMES",
-    "AvoidanceLogic",
-    "LogicParameter",
-    "check_logic_options",
-    "interface_problem",
-    "make_logic",
-    "template_command",
-    "validate_step_inputs",
-]
 
 
 @dataclass(frozen=True)
