@@ -12,6 +12,8 @@ import hashlib
 from importlib import metadata
 from pathlib import Path
 
+import numpy
+
 ROOT = Path(__file__).resolve().parents[1]
 _HASHED = (("saa_core", "*.py"), ("study", "*.py"), ("study", "*.toml"), ("aircraft", "*.xml"), ("aircraft", "*.toml"))
 
@@ -39,8 +41,8 @@ def source_hash() -> str:
 
 @functools.cache
 def code_identity() -> str:
-    """One line, e.g. ``saa-envelope 0.1.0 src 1a2b3c4d5e6f jsbsim 1.2.1 numpy 2.1.3``."""
-    import jsbsim
-    import numpy
-
-    return f"saa-envelope {package_version()} src {source_hash()} jsbsim {jsbsim.__version__} numpy {numpy.__version__}"
+    """One line, e.g. ``saa-envelope 0.1.0 src 1a2b3c4d5e6f jsbsim 1.2.1 numpy 2.1.3``. JSBSim's version is that of
+    its installed distribution (the same string as ``jsbsim.__version__``; a test holds them equal), so that reading
+    a store's identity loads no flight library (the ``reports-fly-nothing`` contract of pyproject.toml)."""
+    jsbsim = metadata.version("jsbsim")
+    return f"saa-envelope {package_version()} src {source_hash()} jsbsim {jsbsim} numpy {numpy.__version__}"

@@ -17,8 +17,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from study.mc import store
 from study.mc.encounter_study import EncounterStudy
+from study.mc.refly import metric_differences
 from study.mc.runner import DEFAULT_FLIGHT, fly_batch
 from study.mc.store import iter_runs, load_results, wait_for_rows
 from study.mc.studyfile import StudyError, load_study, parse_study
@@ -240,10 +240,11 @@ def test_exported_encounter_set_flies_back_with_identical_metrics(flown, tmp_pat
     # what a Dask task of the runner does with the records shipped to it
     runs = fly_batch(s.for_tasks(), [(0, arm) for arm in s.arms], DEFAULT_FLIGHT, {0: s.record(0)})
     stored = {r["arm_id"]: r for r in iter_runs(out) if r["encounter_index"] == 0}
-    assert [r["status"] for r in runs] == ["ok", "ok"]
+    assert [r.status for r in runs] == ["ok", "ok"]
     for r in runs:
-        assert r["seed"] == stored[r["arm_id"]]["seed"]
-        assert store._json(r["metrics"]) == stored[r["arm_id"]]["metrics_json"]  # as the store writes it
+        assert r.seed == stored[r.arm_id]["seed"]
+        kept = json.loads(stored[r.arm_id]["metrics_json"])
+        assert set(kept) == set(r.metrics) and metric_differences(kept, r.metrics) == {}
     code, _, stderr = cli("export", out, "--encounters", tmp_path / "set.txt")
     assert code == 2 and "must end in .csv or .parquet" in stderr
 

@@ -1,6 +1,7 @@
 """The results store's guarantees (docs/monte-carlo.md): one self-contained file, one writer, read-only media,
 the code identity of every run, and one-line errors for unusable files."""
 
+import dataclasses
 import multiprocessing
 import os
 import shutil
@@ -195,7 +196,7 @@ def test_unusable_results_files_give_one_line(tmp_path, capsys, damage):
 def test_a_batch_of_runs_is_stored_as_the_single_runs_would_be_and_all_or_none(tmp_path):
     _, study = make_study(tmp_path)
     runs = [fly_one(study, i, arm, FAKE) for i in range(3) for arm in study.arms]
-    runs[1]["record"] = runs[0]["record"]  # a task's runs share their encounter's record object
+    runs[1] = dataclasses.replace(runs[1], record=runs[0].record)  # a task's runs share their encounter's record
     one, batch = ResultStore(tmp_path / "one.sqlite"), ResultStore(tmp_path / "batch.sqlite")
     for st in (one, batch):
         st.initialise(study, resume=False)

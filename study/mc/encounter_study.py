@@ -34,8 +34,18 @@ from typing import Any
 
 import numpy as np
 
-from study.mc.arms import check_override
-from study.mc.studyfile import StudyError, read_study_text
+from study.airspace.pairing import Encounter, PairingDesign, pair
+from study.airspace.uncor import AIRSPACE_CLASSES, MODELS, Conditioning, Track, UncorrelatedModel, model_path
+from study.encounter.clock import FrameRateError, check_frame_rate
+from study.encounter.scenario import load_scenario
+from study.encounter.track_file import read_encounters
+from study.errors import SAAStudyError
+from study.mc.arms import ALIASES, PARAMETERS, _check_saa_combination, check_override
+from study.mc.source import StudyError, read_study_text
+from study.mc.store import encounter_records
+from study.world.flight.track_follower import ENVELOPE_MARGIN_M_S, GA_ENVELOPES, TimedTrack, select_model
+from study.world.flight.trim_envelope import TrimEnvelopeError, check_trimmable
+from study.world.flight.vehicle import AircraftInit
 
 SOURCES = ("mitll-uncor", "table")
 TOP_LEVEL = ("encounters", "host", "arm")
@@ -64,9 +74,8 @@ def is_encounter_study(data: dict[str, Any]) -> bool:
 
 @dataclass(frozen=True)
 class EncounterStudy:
-    """A parsed encounter-set study; picklable (the runner ships it to Dask workers). The attributes the runner
-    and the store read are those of ``study.mc.studyfile.Study``: source, text, data, name, seed, n_encounters,
-    arms, canonical_json()."""
+    """A parsed encounter-set study (a ``study.mc.source.StudySource``); picklable (the runner ships it to Dask
+    workers)."""
 
     source: str
     text: str
@@ -107,8 +116,6 @@ class EncounterStudy:
             if self.table_records is None:
                 raise StudyError(f"{self.source}: encounter {index}: the table's records were not shipped")
             return self.table_records[index]
-        from study.airspace.pairing import PairingDesign, pair
-        from study.airspace.uncor import Conditioning
 
         design = PairingDesign(
             host_speed_m_s=self.host_speed_m_s,
@@ -124,8 +131,6 @@ class EncounterStudy:
 
 @functools.lru_cache(maxsize=4)
 def _model(name: str):
-    from study.airspace.uncor import UncorrelatedModel
-
     return UncorrelatedModel(name)
 
 
@@ -138,9 +143,6 @@ def encounter_record(study: EncounterStudy, enc, index: int, seed_key: int | Non
     """The record of one designed encounter (``study.airspace.pairing.Encounter``): the host on the design's line,
     the intruder started on its track with the GA model of its speed class (``study.world.flight.track_follower``).
     ``seed_key``: the index the flight seed is drawn for (default ``index``; a table's ``encounter_id``)."""
-    from study.world.flight.track_follower import ENVELOPE_MARGIN_M_S, GA_ENVELOPES, TimedTrack, select_model
-    from study.world.flight.vehicle import AircraftInit
-
     tr = enc.intruder
     model = select_model(float(tr.airspeed_m_s.min()), float(tr.airspeed_m_s.max()))
     lo, hi = GA_ENVELOPES[model]
@@ -195,8 +197,6 @@ def track_record(track) -> dict[str, list]:
 
 def track_of(record: dict[str, Any]):
     """The ``Track`` of a record's ``track``."""
-    from study.airspace.uncor import Track
-
     t = record["track"]
     return Track(**{k: np.asarray(t[k], float) for k in TRACK_KEYS})
 
@@ -204,15 +204,11 @@ def track_of(record: dict[str, Any]):
 def stored_encounters(path) -> list[tuple[int, Any]]:
     """``(encounter_index, Encounter)`` of every encounter of an encounter-set store that has its track stored
     (``study.mc.store``), in index order: the flown set, for ``study.encounter.track_file.write_encounters``."""
-    from study.mc.store import encounter_records
-
     return [(i, encounter_of(rec)) for i, rec in encounter_records(path).items()]
 
 
 def encounter_of(record: dict[str, Any]):
     """The ``study.airspace.pairing.Encounter`` a record was built from (what an encounter-set file holds)."""
-    from study.airspace.pairing import Encounter
-
     g = record["geometry"]
     return Encounter(
         tca_s=g["tca_s"],
@@ -259,8 +255,6 @@ def _real(source: str, table: str, key: str, value: Any, low: float, high: float
 
 
 def _bare_names() -> dict[str, list[str]]:
-    from study.mc.arms import ALIASES, PARAMETERS
-
     out: dict[str, list[str]] = {}
     for name in (*PARAMETERS, *ALIASES):
         out.setdefault(name.split(".", 1)[1], []).append(name)
@@ -319,9 +313,6 @@ def _base_options(source: str, scenario_path: str) -> dict[str, Any]:
 
 
 def _arms(source: str, raw: Any, base: dict[str, Any], physics_rate_hz: float) -> list[dict[str, Any]]:
-    from study.encounter.clock import FrameRateError, check_frame_rate
-    from study.mc.arms import _check_saa_combination
-
     if not isinstance(raw, list) or not raw:
         raise StudyError(
             f"{source}: [[arm]]: give the arms as [[arm]] tables, the first the unequipped one (saa = false)"
@@ -360,18 +351,11 @@ def _arms(source: str, raw: Any, base: dict[str, Any], physics_rate_hz: float) -
 
 
 def _alias(name: str) -> str:
-    from study.mc.arms import ALIASES
-
     return ALIASES.get(name, name)
 
 
 def parse_encounter_study(source: str, text: str, data: dict[str, Any] | None = None) -> EncounterStudy:
     """Parse and validate an encounter-set study; every error is one ``StudyError`` line naming file and field."""
-    from study.airspace.uncor import AIRSPACE_CLASSES, MODELS, model_path
-    from study.encounter.scenario import load_scenario
-    from study.errors import SAAStudyError
-    from study.world.flight.trim_envelope import TrimEnvelopeError, check_trimmable
-
     if data is None:
         try:
             data = tomllib.loads(text)
@@ -463,8 +447,6 @@ def parse_encounter_study(source: str, text: str, data: dict[str, Any] | None = 
 
 
 def _table_records(study: EncounterStudy, table: str) -> tuple[dict[str, Any], ...]:
-    from study.encounter.track_file import read_encounters
-
     pairs = read_encounters(table, with_ids=True)
     if not pairs:
         raise StudyError(f"{table}: no encounter in the file")

@@ -4,7 +4,7 @@ One code path for both modes: locally a ``distributed.LocalCluster`` (processes,
 with ``scheduler="tcp://host:port"`` the same tasks go to that cluster (its workers must have this package
 installed). A task samples its encounter from the study seed and the index (``study.mc.sampling``), so it needs
 nothing but the parsed study; it flies the encounter for one arm with the encounter's flight seed and returns a
-plain dict. An exception from the flight function is caught in the task and comes back as a failed run with its
+``RunRecord``. An exception from the flight function is caught in the task and comes back as a failed run with its
 text; a worker that dies is retried by Dask (``retries``) and, if it keeps dying, stored as failed.
 
 Several runs go in one task (``batch``, by default up to 16, fewer for a small study so that every worker gets
@@ -31,9 +31,10 @@ from pathlib import Path
 from typing import Any
 
 from study.identity import code_identity
-from study.mc.sampling import sample_encounter
+from study.mc.run_record import RunRecord
+from study.mc.source import StudySource
 from study.mc.store import ResultStore, software_version
-from study.mc.studyfile import Study, load_study
+from study.mc.studyfile import load_study
 
 DEFAULT_FLIGHT = "study.mc.flight:fly"
 MAX_BATCH = 16
@@ -55,20 +56,13 @@ def resolve_flight(spec: str) -> Callable[[dict, dict, int], dict]:
     return fn
 
 
-def encounter_record(study, index: int) -> dict[str, Any]:
-    """Encounter ``index`` of a sampled study (``study.mc.sampling``) or of an encounter set
-    (``study.mc.encounter_study``: rebuilt from the seed, or the table's record)."""
-    record = getattr(study, "record", None)
-    return record(index) if record is not None else sample_encounter(study, index)
-
-
 def fly_one(
-    study: Study, index: int, arm: dict[str, Any], flight: str = DEFAULT_FLIGHT, record: dict | None = None
-) -> dict[str, Any]:
-    """Sample encounter ``index`` (unless its ``record`` is given), fly it for ``arm``; never raises for a flight
+    study: StudySource, index: int, arm: dict[str, Any], flight: str = DEFAULT_FLIGHT, record: dict | None = None
+) -> RunRecord:
+    """Build encounter ``index`` (unless its ``record`` is given), fly it for ``arm``; never raises for a flight
     that fails (status 'failed')."""
     if record is None:
-        record = encounter_record(study, index)
+        record = study.record(index)
     seed = int(record["flight_seed"])
     started = time.perf_counter()
     metrics: dict[str, Any] = {}
@@ -78,34 +72,34 @@ def fly_one(
     except Exception as exc:  # any failure of one flight is a result, not the end of the study
         status = "failed"
         error = f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=8)}"
-    return {
-        "encounter_index": index,
-        "arm_id": int(arm["arm_id"]),
-        "seed": seed,
-        "record": record,
-        "status": status,
-        "error": error,
-        "metrics": metrics,
-        "wall_time_s": time.perf_counter() - started,
-        "worker": f"{socket.gethostname()}:{os.getpid()}",
-        "software_version": software_version(),
-        "code_identity": code_identity(),
-    }
+    return RunRecord(
+        encounter_index=index,
+        arm_id=int(arm["arm_id"]),
+        seed=seed,
+        record=record,
+        status=status,
+        error=error,
+        metrics=metrics,
+        wall_time_s=time.perf_counter() - started,
+        worker=f"{socket.gethostname()}:{os.getpid()}",
+        software_version=software_version(),
+        code_identity=code_identity(),
+    )
 
 
 def fly_batch(
-    study: Study,
+    study: StudySource,
     items: list[tuple[int, dict[str, Any]]],
     flight: str = DEFAULT_FLIGHT,
     records: dict[int, dict] | None = None,
-) -> list[dict]:
+) -> list[RunRecord]:
     """``fly_one`` for each ``(index, arm)`` of one task, each encounter sampled once (or taken from ``records``,
     which the main process ships for an encounter table)."""
     records = dict(records or {})
     runs = []
     for index, arm in items:
         if index not in records:
-            records[index] = encounter_record(study, index)
+            records[index] = study.record(index)
         runs.append(fly_one(study, index, arm, flight, record=records[index]))
     return runs
 
@@ -148,7 +142,7 @@ class StudyRun:
         return self.ok + self.failed
 
 
-def _pending(study: Study, n_encounters: int, done: set[tuple[int, int]]) -> Iterator[tuple[int, dict]]:
+def _pending(study: StudySource, n_encounters: int, done: set[tuple[int, int]]) -> Iterator[tuple[int, dict]]:
     for index in range(n_encounters):
         for arm in study.arms:
             if (index, arm["arm_id"]) not in done:
@@ -165,7 +159,7 @@ def _client(scheduler: str | None, workers: int | None):
 
 
 def run_study(
-    study: Study | str | Path,
+    study: StudySource | str | Path,
     out: str | Path,
     *,
     workers: int | None = None,
@@ -226,7 +220,7 @@ def run_study(
 
 
 def _open(
-    store: ResultStore, study: Study, n_enc: int, resume: bool, retry_failed: bool, allow_other_code: bool = False
+    store: ResultStore, study: StudySource, n_enc: int, resume: bool, retry_failed: bool, allow_other_code: bool = False
 ) -> tuple[Iterator[tuple[int, dict]], int, int]:
     """Record (or check) the study in its store; the runs still to fly, the total and those already stored."""
     store.initialise(study, resume=resume, allow_other_code=allow_other_code)
@@ -240,7 +234,7 @@ def _open(
 
 def _fly_pending(
     client,
-    study: Study,
+    study: StudySource,
     todo: Iterator[tuple[int, dict]],
     store: ResultStore,
     bar,
@@ -259,8 +253,8 @@ def _fly_pending(
     per_task = batch_size(n_todo, threads) if batch is None else int(batch)
     token = uuid.uuid4().hex[:8]
     submitted: dict[Any, list[tuple[int, dict]]] = {}
-    ships = getattr(study, "ships_records", False)  # an encounter table: records travel with their tasks
-    task_study = study.for_tasks() if ships else study
+    ships = study.ships_records  # an encounter table: records travel with their tasks
+    task_study = study.for_tasks()
 
     def submit_next():
         items = list(itertools.islice(todo, per_task))
@@ -292,7 +286,7 @@ def _fly_pending(
             runs = [_failed_run(study, index, arm, exc) for index, arm in items]
         fut.release()
         store.write_runs(runs)  # one transaction per task
-        n_ok = sum(run["status"] == "ok" for run in runs)
+        n_ok = sum(run.ok for run in runs)
         ok, failed = ok + n_ok, failed + len(runs) - n_ok
         bar.update(len(runs))
         if failed:
@@ -303,21 +297,21 @@ def _fly_pending(
     return ok, failed
 
 
-def _failed_run(study: Study, index: int, arm: dict[str, Any], exc: BaseException) -> dict[str, Any]:
+def _failed_run(study: StudySource, index: int, arm: dict[str, Any], exc: BaseException) -> RunRecord:
     try:
-        record = encounter_record(study, index)
+        record = study.record(index)
     except Exception as sampling_exc:  # the study cannot even build this encounter
         record = {"encounter_index": index, "threatening": True, "flight_seed": 0, "sampling_error": str(sampling_exc)}
-    return {
-        "encounter_index": index,
-        "arm_id": int(arm["arm_id"]),
-        "seed": int(record.get("flight_seed", 0)),
-        "record": record,
-        "status": "failed",
-        "error": f"task failed: {type(exc).__name__}: {exc}",
-        "metrics": {},
-        "wall_time_s": None,
-        "worker": None,
-        "software_version": software_version(),
-        "code_identity": code_identity(),
-    }
+    return RunRecord(
+        encounter_index=index,
+        arm_id=int(arm["arm_id"]),
+        seed=int(record.get("flight_seed", 0)),
+        record=record,
+        status="failed",
+        error=f"task failed: {type(exc).__name__}: {exc}",
+        metrics={},
+        wall_time_s=None,
+        worker=None,
+        software_version=software_version(),
+        code_identity=code_identity(),
+    )

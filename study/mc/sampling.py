@@ -31,13 +31,15 @@ from ``[non_threatening]`` where it gives them (large miss distances, outside we
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from saa_core.conventions import remainder_pi
-from study.mc.studyfile import Study
 from study.world.flight.vehicle import AircraftInit
+
+if TYPE_CHECKING:  # the study names its sampler (Study.record): a type here, not an import at run time
+    from study.mc.studyfile import Study
 
 _MIN_HORIZONTAL_CLOSING_M_S = 0.5
 _MAX_REDRAWS = 200

@@ -46,6 +46,7 @@ import pandas as pd
 
 from study.encounter.metrics import METRIC_COLUMNS  # main metrics kept as columns (name -> SQL type)
 from study.identity import code_identity, package_version
+from study.mc.run_record import RunRecord
 
 SCHEMA_VERSION = 3  # 2: runs.code_identity; 3: runs.weight, runs.flux_weight_m_s, table encounter_tracks
 # Columns added after schema 1, given to an older store when a writer opens it (readers cope without them).
@@ -320,11 +321,11 @@ class ResultStore:
         cur = self.conn.execute("DELETE FROM runs WHERE status = 'failed'")
         return cur.rowcount
 
-    def write_run(self, run: dict[str, Any]) -> None:
-        """Store one finished run (a dict from ``runner.fly_one``) in its own transaction."""
+    def write_run(self, run: RunRecord) -> None:
+        """Store one finished run (``runner.fly_one``) in its own transaction."""
         self.write_runs([run])
 
-    def write_runs(self, runs: list[dict[str, Any]]) -> None:
+    def write_runs(self, runs: list[RunRecord]) -> None:
         """Store the finished runs of one task in one transaction (all or none): the main process pays one commit
         per task, and the inputs of an encounter flown by several arms are serialised once. An encounter-set
         record's track goes to ``encounter_tracks`` (once per encounter), its importance weight and flux weight to
@@ -336,26 +337,26 @@ class ResultStore:
         identity, version, finished = code_identity(), software_version(), _now()
         rows = []
         for run in runs:
-            metrics = run.get("metrics") or {}
-            record = run["record"]
+            metrics = run.metrics or {}
+            record = run.record
             if id(record) not in inputs:
                 if "track" in record:
-                    tracks.setdefault(int(run["encounter_index"]), _json(record["track"]))
+                    tracks.setdefault(int(run.encounter_index), _json(record["track"]))
                 inputs[id(record)] = _json({k: v for k, v in record.items() if k != "track"})
             geometry = record.get("geometry") or {}
             values = [
-                int(run["encounter_index"]),
-                int(run["arm_id"]),
-                int(run["seed"]),
+                int(run.encounter_index),
+                int(run.arm_id),
+                int(run.seed),
                 int(bool(record["threatening"])),
                 inputs[id(record)],
-                run["status"],
-                run.get("error") or None,
+                run.status,
+                run.error or None,
                 _json(metrics) if metrics else None,
-                run.get("software_version") or version,
-                run.get("code_identity") or identity,
-                run.get("wall_time_s"),
-                run.get("worker"),
+                run.software_version or version,
+                run.code_identity or identity,
+                run.wall_time_s,
+                run.worker,
                 finished,
                 _column_value(geometry.get("weight"), "REAL"),
                 _column_value(geometry.get("flux_weight_m_s"), "REAL"),

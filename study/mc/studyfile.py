@@ -22,8 +22,16 @@ from pathlib import Path
 from typing import Any
 
 from study.checks import integer_in, real_in
+from study.encounter.clock import check_frame_rate
+from study.encounter.flyable import problem
 from study.encounter.metrics import WELL_CLEAR_HORIZONTAL_M, WELL_CLEAR_VERTICAL_M
+from study.mc.arms import parse_arms
 from study.mc.distributions import Distribution, DistributionError, parse_distribution
+from study.mc.encounter_study import EncounterStudy, is_encounter_study, parse_encounter_study
+from study.mc.sampling import sample_encounter
+from study.mc.source import StudyError, read_study_text
+from study.world.flight.aircraft_registry import check_aircraft
+from study.world.flight.trim_envelope import check_trimmable
 from study.world.flight.vehicle import FlightModel
 
 ENCOUNTER_FIELDS = (
@@ -55,13 +63,10 @@ TOP_LEVEL = (
 )
 
 
-class StudyError(ValueError):
-    """A study file that cannot be run; the message names the file and the field."""
-
-
 @dataclass(frozen=True)
 class Study:
-    """A parsed study; picklable, so it can be shipped to Dask workers as is."""
+    """A parsed sampled study (a ``study.mc.source.StudySource``); picklable, so it can be shipped to Dask workers
+    as is."""
 
     source: str  # file path as given (for messages)
     text: str  # the TOML text as read
@@ -83,6 +88,17 @@ class Study:
         data = json.loads(json.dumps(self.data, default=str))
         data.get("study", {}).pop("encounters", None)
         return json.dumps(data, sort_keys=True, separators=(",", ":"))
+
+    def record(self, index: int) -> dict[str, Any]:
+        """Encounter ``index``, drawn from the study's laws (``study.mc.sampling``)."""
+        return sample_encounter(self, index)
+
+    @property
+    def ships_records(self) -> bool:
+        return False  # every worker draws its encounters from the study alone
+
+    def for_tasks(self) -> Study:
+        return self
 
 
 def _where(source: str, table: str, key: str | None = None) -> str:
@@ -213,18 +229,14 @@ def _check_non_threatening(source: str, nt: dict[str, Any], encounter: dict[str,
         )
 
 
-def parse_study(source: str, text: str) -> Study:
+def parse_study(source: str, text: str) -> Study | EncounterStudy:
     """Parse and validate the TOML text of a study; ``source`` names it in error messages. A study with an
     ``[encounters]`` table is an encounter set and comes back as ``study.mc.encounter_study.EncounterStudy``
-    (the same attributes for the runner and the store)."""
-    from study.mc.arms import parse_arms  # arms imports this module's StudyError
-
+    (both are ``study.mc.source.StudySource``)."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise StudyError(f"{source}: not valid TOML: {exc}") from None
-    from study.mc.encounter_study import is_encounter_study, parse_encounter_study
-
     if is_encounter_study(data):  # an encounter set (MIT LL model or a table) instead of sampling laws
         return parse_encounter_study(source, text, data)
     _check_keys(source, "<top level>", data, TOP_LEVEL)
@@ -306,8 +318,6 @@ def _check_flyable_arms(
 ) -> None:
     """Every arm, with every intruder model it may be sampled with, under the rules its flights will be built with
     (``study.encounter.flyable``; ``study.encounter.scenario.check_flyable`` applies the same to each scenario)."""
-    from study.encounter.flyable import problem
-
     intruders: set[str] = set()
     for table in (encounter, non_threatening):
         law = table.get("intruder_aircraft")
@@ -335,10 +345,6 @@ def _check_aircraft_and_rates(
     """Before the first run: every aircraft name is a supported one, every airspeed it may be sampled at trims
     (JSBSim; ``study.world.flight.trim_envelope``, at the altitudes its start may take) and every frame rate (base
     ``[sensor]`` and each arm's) divides the physics rate (``study.encounter.clock``)."""
-    from study.encounter.clock import check_frame_rate
-    from study.world.flight.aircraft_registry import check_aircraft
-    from study.world.flight.trim_envelope import check_trimmable
-
     try:
         hosts = [check_aircraft(a, f"{_where(source, 'host', 'aircraft')}") for a in host["aircraft"].support()]
         intruders: set[str] = set()
@@ -374,13 +380,5 @@ def _check_aircraft_and_rates(
         raise StudyError(str(exc)) from None
 
 
-def read_study_text(path: str | Path) -> str:
-    """A study file's text, or a one-line StudyError naming the file."""
-    try:
-        return Path(path).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise StudyError(f"{path}: cannot read the study file: {exc}") from None
-
-
-def load_study(path: str | Path) -> Study:
+def load_study(path: str | Path) -> Study | EncounterStudy:
     return parse_study(str(path), read_study_text(path))
