@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 import pandas as pd
+from matplotlib.patches import Rectangle
 
 from reports import style
 from reports.study_data import first_detection, outcome_class
@@ -201,6 +202,4 @@ def geometry_figure(df: pd.DataFrame):
 
 
 def _box(half_w: float, half_h: float, colour):
-    from matplotlib.patches import Rectangle
-
     return Rectangle((-half_w, -half_h), 2 * half_w, 2 * half_h, fill=False, ec=colour, lw=1.2, ls="--")

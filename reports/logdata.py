@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from saa_core.camera import PinholeCamera
 from saa_core.envelope import EnvelopeShape
 
 DEFAULT_HFOV_RAD = math.radians(110.0)
@@ -133,8 +134,6 @@ def fov_outline_rad(scenario, n: int = 60) -> np.ndarray:
     The border of a pinhole image is not a rectangle in azimuth/elevation: the left/right edges are lines of
     constant azimuth (+-hfov/2) but the top/bottom edges curve down towards the corners.
     """
-    from saa_core.camera import PinholeCamera
-
     sensor = getattr(scenario, "sensor", None)
     hfov = float(getattr(sensor, "hfov_rad", DEFAULT_HFOV_RAD))
     vfov = float(getattr(sensor, "vfov_rad", DEFAULT_VFOV_RAD))

@@ -26,7 +26,11 @@ import pandas as pd
 
 from reports import style
 from reports.pages import write_pages
+from reports.study_report import study_info
 from reports.worst_page import worst_encounter_figure
+from study.mc.stats import wilson_interval
+from study.mc.store import load_results
+from study.mc.stress import REFERENCE, stored_axes, thresholds, verdict_table, verdicts
 
 VERDICT_COLOURS = {"holds": "#2e8b57", "degrades": "#e67e22", "breaks": "#c0392b", "n/a": "#8c8c8c"}
 VIOLATIONS = (
@@ -128,8 +132,6 @@ def dimension_figure(dimension: str, table: pd.DataFrame, df: pd.DataFrame, refe
 
 @style.styled
 def host_speed_figure(df: pd.DataFrame, reference_id: int, bins_m_s=(17.0, 20.0, 23.0, 26.0, 30.0)):
-    from study.mc.stats import wilson_interval
-
     fig = style.new_figure("Host speed (sampled 17-30 m/s): P(NMAC) of the paper arm by speed bin")
     ax = fig.subplots()
     threat = df[(df.status == "ok") & df.threatening.astype(bool)]
@@ -196,8 +198,6 @@ def violations_figure(df: pd.DataFrame, table: pd.DataFrame):
 def stress_figures(
     df: pd.DataFrame, table: pd.DataFrame, thresholds: dict[str, str], info: dict, reflown: Sequence = ()
 ) -> list:
-    from study.mc.stress import REFERENCE
-
     reference = table[table.arm == REFERENCE]
     reference_id = int(reference.arm_id.iloc[0]) if not reference.empty else 1
     figures = [("verdicts", verdict_figure(table, thresholds, info))]
@@ -213,10 +213,6 @@ def stress_figures(
 
 def write_stress_report(results_sqlite_path, pdf_path, reflown: Sequence = (), png_dir=None) -> list[Path]:
     """Write the stress report; ``reflown`` is the worst encounter of each arm as (result, unequipped) pairs."""
-    from reports.study_report import study_info
-    from study.mc.store import load_results
-    from study.mc.stress import stored_axes, thresholds, verdict_table, verdicts
-
     df = load_results(results_sqlite_path)
     items = verdicts(df, stored_axes(results_sqlite_path))
     table = verdict_table(items)

@@ -27,6 +27,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from reports import style  # noqa: F401  (selects the Agg backend before anything draws)
+from reports.encounter_set_figures import geometry_figure, risk_ratio_figure, weighted_summary_figure
 from reports.pages import write_pages
 from reports.study_figures import (
     arm_rates_figure,
@@ -36,6 +37,8 @@ from reports.study_figures import (
     study_summary_figure,
 )
 from reports.worst_page import worst_encounter_figure
+from study.mc.stats import summarize
+from study.mc.store import load_results, read_study, stored_identities
 
 
 def _pairs(reflown) -> list[tuple[object, object | None]]:
@@ -52,8 +55,6 @@ def _pairs(reflown) -> list[tuple[object, object | None]]:
 def study_info(results_sqlite_path) -> dict:
     """Name, seed and version of the stored study, if the file has them (empty dict otherwise); the code
     identities of its runs when there is more than one (``study.identity``)."""
-    from study.mc.store import read_study, stored_identities
-
     try:
         stored = read_study(results_sqlite_path) or {}
         identities = stored_identities(results_sqlite_path)
@@ -97,8 +98,6 @@ def encounter_set_figures(
 ) -> list[tuple[str, Figure]]:
     """The pages of a weighted encounter-set study (``reports.encounter_set_figures``), then the separation CDF and
     the re-flown worst encounters."""
-    from reports.encounter_set_figures import geometry_figure, risk_ratio_figure, weighted_summary_figure
-
     figures: list[tuple[str, Figure]] = [
         ("summary", weighted_summary_figure(summary, info, confidence)),
         ("risk_ratios", risk_ratio_figure(summary, confidence)),
@@ -122,9 +121,6 @@ def write_study_report(
     ``reflown``: worst encounters re-flown by the caller, as ``(result, unequipped_result_or_None)`` pairs (or
     bare results), worst first. ``confidence`` is passed to ``study.mc.stats.summarize``.
     """
-    from study.mc.stats import summarize
-    from study.mc.store import load_results
-
     df = load_results(results_sqlite_path)
     summary = summarize(df, confidence=confidence)
     info = study_info(results_sqlite_path)

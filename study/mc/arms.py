@@ -20,8 +20,10 @@ from typing import Any
 
 import numpy as np
 
+from saa_core.params import SAAParams
 from study.encounter import schema
 from study.mc.distributions import DistributionError, parse_distribution
+from study.world.sensing.sensor_params import SensorParams
 
 UNEQUIPPED = "unequipped"
 # The fields of an explicit [[arm]]; dimension and value place it in a stress study (study.mc.stress).
@@ -76,9 +78,6 @@ def _check_overrides(where: str, overrides: dict[str, Any]) -> dict[str, Any]:
 
 def _check_saa_combination(where: str, overrides: dict[str, Any]) -> None:
     """Cross-field rules (e.g. r_th_rad >= r0_rad) are SAAParams' and SensorParams' own; build both to apply them."""
-    from saa_core.params import SAAParams
-    from study.world.sensing.sensor_params import SensorParams
-
     groups = split_overrides(overrides)
     saa = {k: v for k, v in groups["saa"].items() if k not in PIPELINE_KEYS}
     try:

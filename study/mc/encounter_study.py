@@ -364,6 +364,45 @@ def parse_encounter_study(source: str, text: str, data: dict[str, Any] | None = 
     _keys(source, "<top level>", data, TOP_LEVEL)
     enc = _keys(source, "encounters", data.get("encounters", {}), ENCOUNTER_FIELDS)
     host = _keys(source, "host", data.get("host", {}), HOST_FIELDS)
+    design = _design_fields(source, enc)
+    base, speed, alt = _host_fields(source, host)
+    options = _base_options(source, base.source)
+    flight = {
+        "dynamics": "jsbsim",
+        "physics_rate_hz": float(base.physics_rate_hz),
+        "origin": [base.origin_lat_deg, base.origin_lon_deg, base.origin_height_m],
+        "rejoin_tolerance_m": float(base.rejoin_tolerance_m),
+    }
+    arms = _arms(source, data.get("arm"), options, base.physics_rate_hz)
+    study = EncounterStudy(
+        source=source,
+        text=text,
+        data=data,
+        name=Path(source).stem,
+        arms=arms,
+        host_aircraft=base.host.aircraft,
+        host_speed_m_s=speed,
+        host_altitude_m=alt,
+        flight=flight,
+        **design,
+    )
+    if study.encounter_source == "table":
+        if not isinstance(enc.get("table"), str):
+            raise StudyError(
+                f'{_where(source, "encounters", "table")}: source = "table" needs the encounter-set '
+                "file (.csv or .parquet, docs/encounter-model.md)"
+            )
+        table = str(Path(source).parent / enc["table"])
+        records = _table_records(study, table)
+        n = min(study.n_encounters, len(records))
+        study = dataclasses.replace(study, table=table, table_records=records, n_encounters=n)
+    elif "table" in enc:
+        raise StudyError(f'{_where(source, "encounters", "table")}: only with source = "table"')
+    return study
+
+
+def _design_fields(source: str, enc: dict[str, Any]) -> dict[str, Any]:
+    """The ``EncounterStudy`` fields of the ``[encounters]`` table: source, count, seed and pairing design."""
     kind = enc.get("source", "mitll-uncor")
     if kind not in SOURCES:
         raise StudyError(f"{_where(source, 'encounters', 'source')} = {kind!r}; allowed {', '.join(SOURCES)}")
@@ -386,7 +425,19 @@ def parse_encounter_study(source: str, text: str, data: dict[str, Any] | None = 
     lo = _int(source, "encounters", "tca_s[0]", tca[0], 5, 600)
     hi = _int(source, "encounters", "tca_s[1]", tca[1], lo, 600)
     after = _int(source, "encounters", "after_tca_s", enc.get("after_tca_s", 30), 1, 600)
+    return {
+        "seed": seed,
+        "n_encounters": n,
+        "encounter_source": kind,
+        "model": model,
+        "airspace_class": cls,
+        "tca_s": (lo, hi),
+        "after_tca_s": after,
+    }
 
+
+def _host_fields(source: str, host: dict[str, Any]):
+    """The ``[host]`` table: its base scenario, airspeed and altitude (checked to trim)."""
     scenario_name = host.get("scenario", "paper-1-head-on")
     if not isinstance(scenario_name, str) or not scenario_name:
         raise StudyError(
@@ -403,47 +454,7 @@ def parse_encounter_study(source: str, text: str, data: dict[str, Any] | None = 
         check_trimmable(base.host.aircraft, (speed, speed), (alt, alt), _where(source, "host"))
     except TrimEnvelopeError as exc:
         raise StudyError(str(exc)) from None
-    options = _base_options(source, base.source)
-    flight = {
-        "dynamics": "jsbsim",
-        "physics_rate_hz": float(base.physics_rate_hz),
-        "origin": [base.origin_lat_deg, base.origin_lon_deg, base.origin_height_m],
-        "rejoin_tolerance_m": float(base.rejoin_tolerance_m),
-    }
-    arms = _arms(source, data.get("arm"), options, base.physics_rate_hz)
-
-    table, records = None, None
-    study = EncounterStudy(
-        source=source,
-        text=text,
-        data=data,
-        name=Path(source).stem,
-        seed=seed,
-        n_encounters=n,
-        arms=arms,
-        encounter_source=kind,
-        model=model,
-        airspace_class=cls,
-        tca_s=(lo, hi),
-        after_tca_s=after,
-        host_aircraft=base.host.aircraft,
-        host_speed_m_s=speed,
-        host_altitude_m=alt,
-        flight=flight,
-    )
-    if kind == "table":
-        if not isinstance(enc.get("table"), str):
-            raise StudyError(
-                f'{_where(source, "encounters", "table")}: source = "table" needs the encounter-set '
-                "file (.csv or .parquet, docs/encounter-model.md)"
-            )
-        table = str(Path(source).parent / enc["table"])
-        records = _table_records(study, table)
-        n = min(n, len(records))
-        study = dataclasses.replace(study, table=table, table_records=records, n_encounters=n)
-    elif "table" in enc:
-        raise StudyError(f'{_where(source, "encounters", "table")}: only with source = "table"')
-    return study
+    return base, speed, alt
 
 
 def _table_records(study: EncounterStudy, table: str) -> tuple[dict[str, Any], ...]:

@@ -20,9 +20,13 @@ from typing import Any
 
 import numpy as np
 
+from saa_core.params import SAAParams
+from study.encounter.engine import Outcome, run_encounter
 from study.encounter.metrics import METRIC_NAMES
+from study.encounter.scenario import build_scenario
 from study.mc.arms import PIPELINE_KEYS, split_overrides
-from study.world.flight.vehicle import AircraftInit
+from study.world.flight.track_follower import TimedTrack
+from study.world.flight.vehicle import AircraftInit, FlightModel
 
 # Every metric fly() returns (the fields of study.encounter.metrics.Metrics); the runner stores them all.
 METRICS = METRIC_NAMES
@@ -30,8 +34,6 @@ METRICS = METRIC_NAMES
 
 def saa_params(arm: dict[str, Any]):
     """``SAAParams`` of an arm: the defaults with the arm's ``saa.*`` overrides, at the arm's frame rate."""
-    from saa_core.params import SAAParams
-
     groups = split_overrides(arm.get("overrides", {}))
     saa = {k: v for k, v in groups["saa"].items() if k not in PIPELINE_KEYS}
     saa["saa_rate_hz"] = groups["sensor"].get("frame_rate_hz", SAAParams().saa_rate_hz)
@@ -40,9 +42,6 @@ def saa_params(arm: dict[str, Any]):
 
 def encounter_scenario(record: dict[str, Any], arm: dict[str, Any], seed: int):
     """The ``Scenario`` that flies this encounter under this arm (``study.encounter.scenario.build_scenario``)."""
-    from study.encounter.scenario import build_scenario
-    from study.world.flight.vehicle import FlightModel
-
     groups = split_overrides(arm.get("overrides", {}))
     flight = record.get("flight", {})
     host, intruder = AircraftInit.from_record(record["host"]), AircraftInit.from_record(record["intruder"])
@@ -77,7 +76,6 @@ def intruder_track(record: dict[str, Any]):
     """The ``TimedTrack`` the intruder of an encounter-set record follows (None: it flies its behaviour)."""
     if "track" not in record:
         return None
-    from study.world.flight.track_follower import TimedTrack
 
     t = record["track"]
     return TimedTrack(np.asarray(t["t_s"], float), np.asarray(t["position_ned_m"], float))
@@ -86,8 +84,6 @@ def intruder_track(record: dict[str, Any]):
 def run(record: dict[str, Any], arm: dict[str, Any], seed: int, metrics_only: bool = False):
     """The ``EncounterResult`` of one encounter under one arm (what ``fly`` and a re-fly both fly; ``metrics_only``:
     log only what the metrics read, as a study run does)."""
-    from study.encounter.engine import run_encounter
-
     return run_encounter(
         encounter_scenario(record, arm, seed),
         seed=seed,
@@ -97,8 +93,6 @@ def run(record: dict[str, Any], arm: dict[str, Any], seed: int, metrics_only: bo
 
 
 def fly(record: dict[str, Any], arm: dict[str, Any], seed: int) -> dict[str, Any]:
-    from study.encounter.engine import Outcome
-
     result = run(record, arm, seed, metrics_only=True)  # a re-fly logs all
     if result.outcome is Outcome.DIVERGED:
         raise result.failure

@@ -20,13 +20,14 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from study.encounter import metrics
+from study.encounter.log import series_fields
 from study.mc import store
+from study.mc.flight import run
 
 
 def fly_spec(spec: dict[str, Any]):
     """Fly a ``store.refly_spec`` again; the ``EncounterResult`` with ``extra`` filled in (see the module doc)."""
-    from study.mc.flight import run
-
     seed = int(spec["seed"])
     result = run(spec["record"], spec["arm"], seed)
     stored = spec.get("metrics") or {}
@@ -110,9 +111,6 @@ def timeseries(result) -> pd.DataFrame:
     """One row per logged frame of an ``EncounterResult``: time, both aircraft's positions and attitudes, the
     host's rates, air data and surfaces, the true bearing, detections, SAA mode, commands and envelope; plus
     ``separation_m`` (3-D, at the frame) and ``path_deviation_m``. The run's ids (``extra``) lead each row."""
-    from study.encounter import metrics
-    from study.encounter.log import series_fields
-
     log = result.log
     cols: dict[str, Any] = {}
     for key in ("run_id", "encounter_index", "arm"):

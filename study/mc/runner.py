@@ -30,6 +30,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import dask
+from distributed import Client, LocalCluster, as_completed
+from tqdm import tqdm
+
 from study.identity import code_identity
 from study.mc.run_record import RunRecord
 from study.mc.source import StudySource
@@ -112,9 +116,6 @@ def batch_size(total: int, threads: int) -> int:
 
 def local_cluster(n_workers: int, threads_per_worker: int = 1):
     """The local ``distributed.LocalCluster`` of a study (processes on 127.0.0.1, ``CLUSTER_CONFIG``)."""
-    import dask
-    from distributed import LocalCluster
-
     with dask.config.set(CLUSTER_CONFIG):
         return LocalCluster(
             n_workers=n_workers,
@@ -150,8 +151,6 @@ def _pending(study: StudySource, n_encounters: int, done: set[tuple[int, int]]) 
 
 
 def _client(scheduler: str | None, workers: int | None):
-    from distributed import Client
-
     if scheduler:
         return Client(scheduler), None
     cluster = local_cluster(workers or os.cpu_count() or 1)
@@ -180,8 +179,6 @@ def run_study(
     ``batch``: runs per Dask task (default ``batch_size``); ``allow_other_code``: resume a store whose runs came
     from other code (``study.identity``).
     """
-    from tqdm import tqdm
-
     if isinstance(study, str | Path):
         study = load_study(study)
     n_enc = study.n_encounters if max_encounters is None else min(int(max_encounters), study.n_encounters)
@@ -246,8 +243,6 @@ def _fly_pending(
 ) -> tuple[int, int]:
     """Fly ``todo`` on ``client`` in tasks of ``batch`` runs with at most ``window`` tasks in flight, storing each
     run as its task finishes; ``(ok, failed)``."""
-    from distributed import as_completed
-
     threads = sum(client.nthreads().values()) or (workers or 1)
     window = max(4, 2 * threads)
     per_task = batch_size(n_todo, threads) if batch is None else int(batch)
@@ -260,18 +255,10 @@ def _fly_pending(
         items = list(itertools.islice(todo, per_task))
         if not items:
             return None
-        index, arm = items[0]
         records = {i: study.record(i) for i, _ in items} if ships else None
-        fut = client.submit(
-            fly_batch,
-            task_study,
-            items,
-            flight,
-            records,
-            key=f"saa-mc-{token}-{index}-{arm['arm_id']}",
-            pure=False,
-            retries=retries,
-        )
+        index, arm = items[0]
+        key = f"saa-mc-{token}-{index}-{arm['arm_id']}"
+        fut = client.submit(fly_batch, task_study, items, flight, records, key=key, pure=False, retries=retries)
         submitted[fut.key] = items
         return fut
 

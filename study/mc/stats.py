@@ -33,6 +33,7 @@ encounters (false manoeuvres over the non-threatening ones) inside the same resa
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
 
@@ -237,11 +238,23 @@ def weighted_paired_summary(
     positive count over 0 is kept as inf). Returns per name one dict per arm: ``rate, lo, hi, count, ratio,
     ratio_lo, ratio_hi, note``; ``rate`` is NaN when the mask selects no weight.
     """
+    w, ys, refs, m = _paired_inputs(events, w, reference, masks or {})
+    wm = {name: w * v for name, v in m.items()}
+    wy = {name: wm[name][:, None] * y for name, y in ys.items()}
+    sums, totals = _bootstrap_sums(wy, wm, w.size, seed, replicates)
+    q = [50.0 * (1.0 - confidence), 50.0 * (1.0 + confidence)]
+    return {
+        name: _paired_rows(y, m[name], wy[name], float(wm[name].sum()), sums[name], totals[name], refs[name], q)
+        for name, y in ys.items()
+    }
+
+
+def _paired_inputs(events: dict[str, np.ndarray], w, reference: int | dict[str, int], masks: dict[str, np.ndarray]):
+    """The checked inputs of ``weighted_paired_summary``: weights, events, reference column and mask per name."""
     w = np.asarray(w, dtype=float)
     n = w.size
     if n == 0 or not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
         raise ValueError("weighted rates need at least one encounter and finite weights >= 0, not all 0")
-    masks = masks or {}
     if set(masks) - set(events):
         raise ValueError(f"masks for metrics not in events: {sorted(set(masks) - set(events))}")
     refs = {name: int(reference.get(name, 0) if isinstance(reference, dict) else reference) for name in events}
@@ -256,60 +269,63 @@ def weighted_paired_summary(
     for name, v in m.items():
         if v.shape != (n,):
             raise ValueError(f"masks[{name!r}] must have one value per encounter ({n}), got shape {v.shape}")
-    wm = {name: w * v for name, v in m.items()}
-    wy = {name: wm[name][:, None] * y for name, y in ys.items()}
+    return w, ys, refs, m
+
+
+def _bootstrap_sums(wy: dict[str, np.ndarray], wm: dict[str, np.ndarray], n: int, seed: int, replicates: int):
+    """Per name, the (replicates, arms) weighted event sums and the (replicates,) weight totals of one multinomial
+    resample of the ``n`` encounters per replicate, the same resample for every name."""
     rng = np.random.default_rng(seed)
-    q = [50.0 * (1.0 - confidence), 50.0 * (1.0 + confidence)]
-    sums = {name: [] for name in events}
-    totals = {name: [] for name in events}
+    sums: dict[str, list] = {name: [] for name in wy}
+    totals: dict[str, list] = {name: [] for name in wy}
     for start in range(0, replicates, _CHUNK):
         counts = rng.multinomial(n, np.full(n, 1.0 / n), size=min(_CHUNK, replicates - start)).astype(float)
         for name, v in wy.items():
             sums[name].append(counts @ v)
             totals[name].append(counts @ wm[name])
+    return (
+        {name: np.concatenate(x) for name, x in sums.items()},
+        {name: np.concatenate(x) for name, x in totals.items()},
+    )
 
-    def percentiles(x):
-        x = x[~np.isnan(x)]
-        if not x.size:
-            return math.nan, math.nan
-        with np.errstate(invalid="ignore"):
-            p = np.percentile(x, q)
-        return tuple(math.inf if math.isnan(v) else float(v) for v in p)  # NaN here: inf - inf between two infs
 
-    out: dict[str, list] = {}
-    for name, y in ys.items():
-        r = refs[name]
-        boot = np.concatenate(sums[name])  # (replicates, arms) weighted event sums
-        total = np.concatenate(totals[name])
-        point = wy[name].sum(axis=0)
-        denom = float(wm[name].sum())
-        rows = []
-        for a in range(y.shape[1]):
-            with np.errstate(divide="ignore", invalid="ignore"):
-                ratio_boot = boot[:, a] / boot[:, r]
-                rate_boot = boot[:, a] / total
-            ratio = float(point[a] / point[r]) if point[r] > 0 else math.nan
-            note = ""
-            if point[r] <= 0:
-                note = "no reference event: ratio undefined"
-            elif a != r and np.array_equal(y[:, a], y[:, r]):
-                note = "same events as the reference in every encounter: the bootstrap interval is [1, 1]"
-            r_lo, r_hi = percentiles(ratio_boot)
-            lo, hi = percentiles(rate_boot)
-            rows.append(
-                {
-                    "rate": float(point[a] / denom) if denom > 0 else math.nan,
-                    "lo": lo,
-                    "hi": hi,
-                    "count": int(np.sum(y[:, a] * m[name])),
-                    "ratio": ratio,
-                    "ratio_lo": r_lo,
-                    "ratio_hi": r_hi,
-                    "note": note,
-                }
-            )
-        out[name] = rows
-    return out
+def _percentiles(x: np.ndarray, q: list[float]) -> tuple[float, float]:
+    x = x[~np.isnan(x)]
+    if not x.size:
+        return math.nan, math.nan
+    with np.errstate(invalid="ignore"):
+        p = np.percentile(x, q)
+    return tuple(math.inf if math.isnan(v) else float(v) for v in p)  # NaN here: inf - inf between two infs
+
+
+def _paired_rows(y, mask, wy, denom: float, boot, total, r: int, q: list[float]) -> list[dict]:
+    """One metric's row per arm of ``weighted_paired_summary`` from its bootstrap sums ``boot`` and ``total``."""
+    point = wy.sum(axis=0)
+    rows = []
+    for a in range(y.shape[1]):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio_boot = boot[:, a] / boot[:, r]
+            rate_boot = boot[:, a] / total
+        note = ""
+        if point[r] <= 0:
+            note = "no reference event: ratio undefined"
+        elif a != r and np.array_equal(y[:, a], y[:, r]):
+            note = "same events as the reference in every encounter: the bootstrap interval is [1, 1]"
+        r_lo, r_hi = _percentiles(ratio_boot, q)
+        lo, hi = _percentiles(rate_boot, q)
+        rows.append(
+            {
+                "rate": float(point[a] / denom) if denom > 0 else math.nan,
+                "lo": lo,
+                "hi": hi,
+                "count": int(np.sum(y[:, a] * mask)),
+                "ratio": float(point[a] / point[r]) if point[r] > 0 else math.nan,
+                "ratio_lo": r_lo,
+                "ratio_hi": r_hi,
+                "note": note,
+            }
+        )
+    return rows
 
 
 def is_weighted(df: pd.DataFrame) -> bool:
@@ -319,8 +335,6 @@ def is_weighted(df: pd.DataFrame) -> bool:
 
 def _first_detection(df: pd.DataFrame) -> pd.Series:
     """``first_detection_s`` of every run from its metrics JSON (NaN: never detected, or not recorded)."""
-    import json
-
     if "metrics_json" not in df.columns:
         return pd.Series(math.nan, index=df.index)
     return pd.Series(
@@ -339,6 +353,19 @@ def _never_in_view(runs: pd.DataFrame) -> tuple[int, float]:
         return 0, math.nan
     never = int(seen.isna().sum())
     return never, never / len(seen)
+
+
+# A weighted summary's statistics when no encounter was flown ok in every arm.
+_NO_PAIRED_STATS = {
+    "rate": math.nan,
+    "lo": math.nan,
+    "hi": math.nan,
+    "count": 0,
+    "ratio": math.nan,
+    "ratio_lo": math.nan,
+    "ratio_hi": math.nan,
+    "note": "no encounter flown ok in every arm",
+}
 
 
 def weighted_summary(
@@ -379,38 +406,7 @@ def weighted_summary(
             "never_in_view_share": never_share,
         }
         for k in ("nmac", "lowc"):
-            s = (
-                stats[k][a]
-                if stats
-                else {
-                    "rate": math.nan,
-                    "lo": math.nan,
-                    "hi": math.nan,
-                    "count": 0,
-                    "ratio": math.nan,
-                    "ratio_lo": math.nan,
-                    "ratio_hi": math.nan,
-                    "note": "no encounter flown ok in every arm",
-                }
-            )
-            row.update(
-                {
-                    f"{k}_k": s["count"],
-                    f"{k}_n": int(len(encs)),
-                    f"{k}_rate": s["rate"],
-                    f"{k}_lo": s["lo"],
-                    f"{k}_hi": s["hi"],
-                }
-            )
-            prefix = "risk_ratio" if k == "nmac" else "lowc_risk_ratio"
-            row.update(
-                {
-                    prefix: s["ratio"],
-                    f"{prefix}_lo": s["ratio_lo"],
-                    f"{prefix}_hi": s["ratio_hi"],
-                    f"{prefix}_note": s["note"],
-                }
-            )
+            row.update(_weighted_columns(k, stats[k][a] if stats else _NO_PAIRED_STATS, int(len(encs))))
         for label, flags in (("false_maneuver", a_used["maneuvered"].iloc[:0]), ("maneuver", a_used["maneuvered"])):
             for key, value in _rate(flags, confidence).items():
                 row[f"{label}_{key}"] = value
@@ -419,6 +415,22 @@ def weighted_summary(
                 row[f"{metric}_{key}"] = value
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def _weighted_columns(k: str, s: dict, n: int) -> dict[str, object]:
+    """The summary columns of event ``k`` (nmac, lowc) from its ``weighted_paired_summary`` row ``s``."""
+    prefix = "risk_ratio" if k == "nmac" else "lowc_risk_ratio"
+    return {
+        f"{k}_k": s["count"],
+        f"{k}_n": n,
+        f"{k}_rate": s["rate"],
+        f"{k}_lo": s["lo"],
+        f"{k}_hi": s["hi"],
+        prefix: s["ratio"],
+        f"{prefix}_lo": s["ratio_lo"],
+        f"{prefix}_hi": s["ratio_hi"],
+        f"{prefix}_note": s["note"],
+    }
 
 
 def format_weighted_summary(summary: pd.DataFrame) -> str:

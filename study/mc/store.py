@@ -47,6 +47,7 @@ import pandas as pd
 from study.encounter.metrics import METRIC_COLUMNS  # main metrics kept as columns (name -> SQL type)
 from study.identity import code_identity, package_version
 from study.mc.run_record import RunRecord
+from study.outputs import atomic_path, check_output
 
 SCHEMA_VERSION = 3  # 2: runs.code_identity; 3: runs.weight, runs.flux_weight_m_s, table encounter_tracks
 # Columns added after schema 1, given to an older store when a writer opens it (readers cope without them).
@@ -652,8 +653,6 @@ def write_frame(
 ) -> None:
     """Write ``df`` to CSV and/or Parquet, each through a temporary file renamed into place; refuses (before
     writing anything) an output that is one of ``inputs`` or the other output."""
-    from study.outputs import atomic_path, check_output
-
     inputs = list(inputs)
     if csv is not None and parquet is not None:
         check_output(parquet, [csv], "--parquet")

@@ -27,13 +27,19 @@ below 1, else "breaks").
 
 from __future__ import annotations
 
+import argparse
 import math
+import sqlite3
 import sys
+import tomllib
 from dataclasses import dataclass
 
 import pandas as pd
 
+from study.errors import SAAStudyError
+from study.mc.arms import parse_arms
 from study.mc.stats import RiskRatio, paired_risk_ratio, summarize
+from study.mc.store import StoreError, load_results, read_study
 
 REFERENCE = "paper"
 # The reference arm's value along each numeric dimension (the study's camera and Table 1), so that thresholds and
@@ -88,15 +94,13 @@ def axes_of(arms: list[dict]) -> dict[str, Axis]:
 
 
 def stored_axes(results_path) -> dict[str, Axis]:
-    """The ``Axis`` of every arm of the study stored in a results file (from the study file's text kept there)."""
-    from study.mc.store import ResultStore
-    from study.mc.studyfile import parse_study
-
-    with ResultStore(results_path) as store:
-        stored = store.stored_study()
+    """The ``Axis`` of every arm of the study stored in a results file (from the study file's text kept there).
+    Only its arms are parsed (``study.mc.arms.parse_arms``, as ``parse_study`` parses them): the file was checked
+    when it was flown, and a report flies nothing (checking it again would trim JSBSim)."""
+    stored = read_study(results_path)
     if stored is None:
         return {}
-    return axes_of(parse_study(stored["source_path"], stored["study_toml"]).arms)
+    return axes_of(parse_arms(stored["source_path"], tomllib.loads(stored["study_toml"]), int(stored["study_seed"])))
 
 
 def _paired_nmac(threat: pd.DataFrame, arm_id: int) -> pd.Series:
@@ -141,38 +145,40 @@ def verdicts(df: pd.DataFrame, axes: dict[str, Axis], confidence: float = 0.95) 
             rr = own.ratio, own.lo, own.hi
             vs_ref = RiskRatio(math.nan, math.nan, math.nan, own.k_arm, own.k_ref, own.n, "different world")
             worse = own.lo > summary.loc[ref_id, "risk_ratio_hi"]
-        rr_lo, rr_hi = rr[1], rr[2]
-        if math.isnan(rr[0]):
-            verdict = "n/a"
-        elif not rr_hi < 1.0:
-            verdict = "breaks"
-        elif worse and arm_id != ref_id:
-            verdict = "degrades"
-        else:
-            verdict = "holds"
-        name = str(row["arm"])
-        axis = axes.get(name, Axis(name, name))
-        out.append(
-            ArmVerdict(
-                arm_id=int(arm_id),
-                arm=name,
-                dimension=axis.dimension,
-                value=name.removeprefix(f"{axis.dimension}: "),
-                value_number=axis.number,
-                p_nmac=row["nmac_rate"],
-                p_nmac_lo=row["nmac_lo"],
-                p_nmac_hi=row["nmac_hi"],
-                rr_unequipped=rr[0],
-                rr_unequipped_lo=rr_lo,
-                rr_unequipped_hi=rr_hi,
-                rr_reference=vs_ref.ratio,
-                rr_reference_lo=vs_ref.lo,
-                rr_reference_hi=vs_ref.hi,
-                min_sep_p50_m=row["min_separation_m_p50"],
-                verdict=verdict,
-            )
-        )
+        out.append(_arm_verdict(int(arm_id), row, axes, rr, vs_ref, _verdict(rr, worse and arm_id != ref_id)))
     return out
+
+
+def _verdict(rr: tuple[float, float, float], worse: bool) -> str:
+    """breaks: the risk ratio against unequipped may reach 1; degrades: worse than the paper's assumptions."""
+    if math.isnan(rr[0]):
+        return "n/a"
+    if not rr[2] < 1.0:
+        return "breaks"
+    return "degrades" if worse else "holds"
+
+
+def _arm_verdict(arm_id: int, row: pd.Series, axes: dict[str, Axis], rr, vs_ref: RiskRatio, verdict: str):
+    name = str(row["arm"])
+    axis = axes.get(name, Axis(name, name))
+    return ArmVerdict(
+        arm_id=arm_id,
+        arm=name,
+        dimension=axis.dimension,
+        value=name.removeprefix(f"{axis.dimension}: "),
+        value_number=axis.number,
+        p_nmac=row["nmac_rate"],
+        p_nmac_lo=row["nmac_lo"],
+        p_nmac_hi=row["nmac_hi"],
+        rr_unequipped=rr[0],
+        rr_unequipped_lo=rr[1],
+        rr_unequipped_hi=rr[2],
+        rr_reference=vs_ref.ratio,
+        rr_reference_lo=vs_ref.lo,
+        rr_reference_hi=vs_ref.hi,
+        min_sep_p50_m=row["min_separation_m_p50"],
+        verdict=verdict,
+    )
 
 
 def verdict_table(items: list[ArmVerdict]) -> pd.DataFrame:
@@ -226,12 +232,6 @@ def markdown_table(items: list[ArmVerdict]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    import argparse
-    import sqlite3
-
-    from study.errors import SAAStudyError
-    from study.mc.store import StoreError, load_results
-
     parser = argparse.ArgumentParser(prog="python -m study.mc.stress", description="stress-study verdicts")
     parser.add_argument("results", help="results file of study/studies/stress.toml")
     args = parser.parse_args(argv)

@@ -10,12 +10,15 @@ switch count; on the non-threatening encounters the false-manoeuvre rate.
 
 from __future__ import annotations
 
+import argparse
+import sqlite3
 import sys
 
 import pandas as pd
 
+from study.errors import SAAStudyError
 from study.mc.stats import paired_risk_ratio, summarize
-from study.mc.store import load_results
+from study.mc.store import StoreError, load_results
 
 FIXED_TURN = "baseline: fixed turn"
 
@@ -65,12 +68,6 @@ def load_runs(path: str) -> pd.DataFrame:
 
 
 def main(argv: list[str] | None = None) -> int:
-    import argparse
-    import sqlite3
-
-    from study.errors import SAAStudyError
-    from study.mc.store import StoreError
-
     parser = argparse.ArgumentParser(prog="python -m study.mc.variants", description="the variants study's table")
     parser.add_argument("results", help="results file (.sqlite) of a variants study, or its per-run CSV")
     args = parser.parse_args(argv)
