@@ -5,7 +5,11 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import sqlite3
 import sys
+
+from study.errors import SAAStudyError
+from study.mc.store import StoreError
 
 # Sub-command name -> module under study.cli; each module defines ``register(subparsers)`` which adds its
 # parser and sets ``func`` (called with the parsed namespace, returns an exit code).
@@ -26,11 +30,6 @@ def main(argv: list[str] | None = None) -> int:
     """Run one sub-command. A deliberate error of the study (bad input, unusable output, store refused) or of the
     file system ends in one line on stderr and exit code 2; Ctrl-C in exit code 130 (``saa mc`` prints how to
     resume)."""
-    import sqlite3
-
-    from study.errors import SAAStudyError
-    from study.mc.store import StoreError
-
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from study.cli.run import format_summary
+from study.outputs import check_output, safe_name, write_report
+
 
 def register(sub) -> None:
     p = sub.add_parser("demo", help="the paper's head-on scenario in JSBSim, SAA on vs off, PDF report")
@@ -13,11 +16,10 @@ def register(sub) -> None:
 
 
 def _run(args) -> int:
+    # lazy, off `saa --help` (import cost, -X importtime: matplotlib ~1-3 s; engine ~2 s; scenario ~0.1 s)
     from reports.encounter_report import write_encounter_report
-    from study.cli.run import format_summary
     from study.encounter.engine import run_encounter
     from study.encounter.scenario import load_scenario
-    from study.outputs import check_output, safe_name, write_report
 
     scenario = load_scenario(args.scenario)
     check_output(args.out, [scenario.source], "--out folder", folder=True)

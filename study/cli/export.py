@@ -7,6 +7,12 @@ and the files hold their time series instead: one row per logged frame (``study.
 from __future__ import annotations
 
 import sys
+from pathlib import Path
+
+import pandas as pd
+
+from study.mc.store import StoreError, export, load_results, require_runs, stored_identities, write_frame
+from study.outputs import atomic_path, check_output
 
 
 def register(sub) -> None:
@@ -47,8 +53,8 @@ def register(sub) -> None:
 
 
 def _run(args) -> int:
+    # lazy, off `saa --help` (import cost, -X importtime: scipy.stats ~1.5 s)
     from study.mc.stats import format_summary, summarize
-    from study.mc.store import export, load_results
 
     if not (args.csv or args.parquet or args.summary or args.encounters):
         print("saa export: give --csv, --parquet, --encounters and/or --summary", file=sys.stderr)
@@ -64,8 +70,6 @@ def _run(args) -> int:
             file=sys.stderr,
         )
         return 2
-    from study.mc.store import StoreError, require_runs, stored_identities, write_frame
-    from study.outputs import check_output
 
     try:
         require_runs(args.results)
@@ -100,12 +104,9 @@ def _run(args) -> int:
 
 def _encounters(results: str, target: str) -> int:
     """Write the flown encounter set of an encounter-set store (ids = encounter indices), whole or not at all."""
-    from pathlib import Path
-
+    # lazy, off `saa --help` (import cost, -X importtime: track file ~30 ms; encounter model ~0.2 s)
     from study.encounter.track_file import write_encounters
     from study.mc.encounter_study import stored_encounters
-    from study.mc.store import StoreError
-    from study.outputs import atomic_path
 
     if Path(target).suffix.lower() not in (".csv", ".parquet"):
         raise StoreError(f"{target}: --encounters must end in .csv or .parquet")
@@ -121,8 +122,7 @@ def _encounters(results: str, target: str) -> int:
 
 
 def _timeseries(args):
-    import pandas as pd
-
+    # lazy, off `saa --help` (import cost, -X importtime: engine ~1.7 s)
     from study.mc.refly import mismatch_warning, refly, refly_worst, timeseries
 
     results = []

@@ -5,6 +5,14 @@ from __future__ import annotations
 import math
 import sys
 
+import numpy as np
+
+from study.cli import one_line
+from study.errors import AircraftDiverged, SAAStudyError
+from study.world.flight.autopilot import TurnMode
+from study.world.flight.geodesy import GeodeticOrigin
+from study.world.flight.vehicle import AircraftInit
+
 MODELS = {"host": "host_uav", "c172p": "c172p"}
 DEFAULT_AIRSPEED_M_S = {"host": 20.0, "c172p": 50.0}
 
@@ -31,13 +39,8 @@ def register(sub) -> None:
 
 
 def _run(args) -> int:
-    import numpy as np
-
-    from study.errors import AircraftDiverged, SAAStudyError
+    # lazy, off `saa --help` (import cost, -X importtime: JSBSim ~35 ms)
     from study.world.flight.aircraft import JSBSimAircraft
-    from study.world.flight.autopilot import TurnMode
-    from study.world.flight.geodesy import GeodeticOrigin
-    from study.world.flight.vehicle import AircraftInit
 
     for flag, value, low in (
         ("--seconds", args.seconds, 0.1),
@@ -54,6 +57,7 @@ def _run(args) -> int:
     heading = math.radians(args.heading_deg)
     init = AircraftInit(model, (0.0, 0.0, -args.altitude), heading, 0.0, airspeed)
     try:
+        # lazy, off `saa --help` (import cost, -X importtime: JSBSim ~35 ms)
         from study.world.flight.trim_envelope import check_trimmable
 
         # the envelope is tabled above sea level; this command flies above GeodeticOrigin's default height
@@ -82,8 +86,6 @@ def _run(args) -> int:
                 ac.command_rates(q, r)
             log.append(ac.advance(dt))
     except SAAStudyError as err:
-        from study.cli import one_line
-
         print(f"saa fly: {one_line(err)}", file=sys.stderr)
         return 1
     trim = ac.trim
@@ -116,6 +118,7 @@ def _run(args) -> int:
 
 def _trim_failed(model: str, airspeed_m_s: float, altitude_m: float, origin_height_m: float) -> str:
     """One line for a trim that failed: the aircraft, speed and altitude, and what to change."""
+    # lazy, off `saa --help` (import cost, -X importtime: JSBSim ~35 ms)
     from study.world.flight.trim_envelope import envelopes, trimmable_range
 
     above_sea_m = origin_height_m + altitude_m

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import sys
 
+from study.mc.store import StoreError, failed_runs, load_results
+from study.outputs import check_output
+
 
 def register(sub) -> None:
     p = sub.add_parser(
@@ -42,11 +45,10 @@ def register(sub) -> None:
 
 
 def _run(args) -> int:
+    # lazy, off `saa --help` (import cost, -X importtime: distributed ~0.9 s; scipy.stats ~1.5 s; studyfile ~0.2 s)
     from study.mc.runner import DEFAULT_FLIGHT, run_study
     from study.mc.stats import format_summary, summarize
-    from study.mc.store import StoreError, failed_runs, load_results
     from study.mc.studyfile import load_study
-    from study.outputs import check_output
 
     if args.workers is not None and args.workers < 1:
         print(f"saa mc: --workers = {args.workers}: allowed 1 or more", file=sys.stderr)
@@ -61,6 +63,7 @@ def _run(args) -> int:
         print("saa mc: --retry-failed needs --resume", file=sys.stderr)
         return 2
     resume_cmd = f"saa mc {args.study} --out {args.out} --resume"
+    # lazy, off `saa --help` (import cost, -X importtime: dask.distributed ~0.9 s)
     from study.mc.runner import resolve_flight
 
     try:

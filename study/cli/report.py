@@ -5,6 +5,9 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from study.mc.store import StoreError, require_runs, stored_arms, stored_identities
+from study.outputs import check_output, write_report
+
 
 def register(sub) -> None:
     p = sub.add_parser(
@@ -30,14 +33,13 @@ def register(sub) -> None:
 
 
 def _run(args) -> int:
+    # lazy, off `saa --help` (import cost, -X importtime: matplotlib ~1-3 s; engine ~1.7 s)
     from reports.study_report import write_study_report
     from study.mc.refly import mismatch_warning, refly_worst
 
     if args.worst < 0:
         print("saa report: --worst must be >= 0", file=sys.stderr)
         return 2
-    from study.mc.store import StoreError, require_runs, stored_identities
-    from study.outputs import check_output, write_report
 
     try:
         require_runs(args.results)
@@ -48,8 +50,6 @@ def _run(args) -> int:
         print(f"saa report: {exc}", file=sys.stderr)
         return 2
     if args.arm is not None:
-        from study.mc.store import stored_arms
-
         equipped = [a["name"] for a in stored_arms(args.results) if a["saa_enabled"]]
         if args.arm not in equipped:
             print(
@@ -78,10 +78,9 @@ def _run(args) -> int:
 
 
 def _stress(args) -> int:
+    # lazy, off `saa --help` (import cost, -X importtime: matplotlib ~1-3 s; engine ~1.7 s)
     from reports.stress_report import write_stress_report
     from study.mc.refly import mismatch_warning, refly_worst
-    from study.mc.store import stored_arms
-    from study.outputs import write_report
 
     arms = [a["name"] for a in stored_arms(args.results) if a["saa_enabled"]]
     pairs = []

@@ -6,6 +6,8 @@ import dataclasses
 import sys
 from pathlib import Path
 
+from study.outputs import check_output, write_report
+
 
 def register(sub) -> None:
     p = sub.add_parser("run", help="fly one scenario (SAA on and off) and report it")
@@ -19,9 +21,9 @@ def register(sub) -> None:
 
 
 def _run(args) -> int:
+    # lazy, off `saa --help` (import cost, -X importtime: engine ~2 s; scenario ~0.1 s)
     from study.encounter.engine import run_encounter
     from study.encounter.scenario import ScenarioError, load_scenario
-    from study.outputs import check_output
 
     try:
         scenario = load_scenario(args.scenario)
@@ -42,8 +44,8 @@ def _run(args) -> int:
     off = None if args.no_baseline else run_encounter(scenario, saa_enabled=False, seed=args.seed)
     print(format_summary(scenario, on, off))
     if args.report:
+        # lazy, off `saa --help` (import cost, -X importtime: matplotlib ~1-3 s)
         from reports.encounter_report import write_encounter_report
-        from study.outputs import write_report
 
         paths = write_report(
             lambda pdf, png: write_encounter_report(on, off, pdf, png_dir=png), args.report, args.report.with_suffix("")
@@ -54,6 +56,7 @@ def _run(args) -> int:
 
 def format_summary(scenario, on, off) -> str:
     """The metrics table of the encounter report's first page (``reports.summary``), as plain text."""
+    # lazy, off `saa --help` (import cost, -X importtime: matplotlib ~1-3 s)
     from reports.summary import METRIC_ROWS, format_value
 
     head = (

@@ -3,11 +3,24 @@
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import shlex
 import sys
+import tomllib
 from pathlib import Path
 
-from study.world.sensing.sensor_profile import FALSE_TRACK_RULES, TARGET_SHAPES
+import numpy as np
+
+from study.world.flight.vehicle import FlightModel
+from study.world.sensing.sensor_profile import (
+    BACKGROUNDS,
+    FALSE_TRACK_RULES,
+    PROFILE_DIR,
+    TARGET_SHAPES,
+    load_profile,
+    parse_profile,
+)
 
 
 def register(sub) -> None:
@@ -110,10 +123,10 @@ def register(sub) -> None:
 
 
 def _calibrate(args) -> int:
+    # lazy, off `saa --help` (import cost, -X importtime: OpenCV ~1.2 s, sensor params ~40 ms)
     from study.world.sensing.calibration.calibrate import calibrate, profile_toml, sky_seeds
     from study.world.sensing.calibration.false_track_count import load_extra
     from study.world.sensing.sensor_params import SensorParams
-    from study.world.sensing.sensor_profile import PROFILE_DIR, parse_profile
 
     for flag, value, lo in (
         ("--approaches", args.approaches, 1),
@@ -154,14 +167,11 @@ def _calibrate(args) -> int:
     text = profile_toml(cal, args.name, command, description)
     out = Path(args.out) if args.out else PROFILE_DIR / f"{args.name}.toml"
     out.parent.mkdir(parents=True, exist_ok=True)
-    import tomllib
 
     parse_profile(tomllib.loads(text), str(out))  # what we write must read back
     out.write_text(text)
     print(f"wrote {out}")
     if args.records:
-        import numpy as np
-
         arrays = {f"{c}.{b}.{f}": getattr(r, f) for (c, b), r in cal.records.items() for f in r.__annotations__}
         np.savez_compressed(args.records, **arrays)
         print(f"wrote {args.records}")
@@ -194,8 +204,8 @@ def regenerate_command(args) -> str:
 
 
 def _false_tracks(args) -> int:
+    # lazy, off `saa --help` (import cost, -X importtime: OpenCV ~1.2 s)
     from study.world.sensing.calibration.false_track_count import ladder_report, load_extra, profile_own
-    from study.world.sensing.sensor_profile import BACKGROUNDS, load_profile
 
     try:
         prof = load_profile(args.profile)
@@ -224,8 +234,6 @@ def _false_tracks(args) -> int:
 
 
 def _show(args) -> int:
-    from study.world.sensing.sensor_profile import BACKGROUNDS, load_profile
-
     try:
         prof = load_profile(args.name)
     except ValueError as exc:
@@ -256,8 +264,7 @@ def _show(args) -> int:
 
 
 def _compare(args) -> int:
-    import dataclasses
-
+    # lazy, off `saa --help` (import cost, -X importtime: scenario ~0.1 s; engine ~2 s)
     from study.encounter.scenario import load_scenario
     from study.encounter.sensor_compare import compare, summary
 
@@ -270,11 +277,9 @@ def _compare(args) -> int:
     except ValueError as exc:
         print(f"saa sensor compare: {exc}", file=sys.stderr)
         return 2
-    from study.world.flight.vehicle import FlightModel
 
     dynamics = FlightModel(args.dynamics) if args.dynamics else base.dynamics
     base = dataclasses.replace(base, sensor=sensor, dynamics=dynamics)
-    import json
 
     def progress(message, pair) -> None:
         print(message, flush=True)

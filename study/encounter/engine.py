@@ -27,13 +27,19 @@ import numpy as np
 
 from saa_core.camera import PinholeCamera
 from saa_core.conventions import bearing_from_body_xyz
+from saa_core.derotation import LevelFrameView, derotate_roll
+from saa_core.logic import make_logic as make_saa_logic
 from study.encounter.intruder import Behaviour, IntruderGuidance, air_mass_state
 from study.encounter.log import EncounterLog
 from study.encounter.metrics import Metrics, compute_metrics
 from study.encounter.scenario import Scenario, check_flyable
 from study.errors import AircraftDiverged
+from study.world.flight.aircraft import JSBSimAircraft
 from study.world.flight.autopilot import TurnMode
+from study.world.flight.geodesy import GeodeticOrigin
 from study.world.flight.guidance import PathFollower, RouteFollower, StraightPath, WaypointPath
+from study.world.flight.kinematic import KinematicAircraft
+from study.world.flight.track_follower import TrackFollower
 from study.world.flight.vehicle import AircraftInit, FlightModel, Vehicle
 from study.world.sensing.camera_choice import make_sensor
 from study.world.sensing.sensor import body_xyz
@@ -86,13 +92,9 @@ def make_vehicle(init: AircraftInit, scenario: Scenario, role: str, seed: int | 
     scenario's) seeds the turbulence."""
     atmosphere = scenario.atmosphere
     if scenario.dynamics is FlightModel.KINEMATIC:
-        from study.world.flight.kinematic import KinematicAircraft
-
         if atmosphere.windy:
             return KinematicAircraft(init, name=role, wind_ned_m_s=atmosphere.wind_ned_m_s)
         return KinematicAircraft(init, name=role)
-    from study.world.flight.aircraft import JSBSimAircraft
-    from study.world.flight.geodesy import GeodeticOrigin
 
     origin = GeodeticOrigin(
         lat_rad=math.radians(scenario.origin_lat_deg),
@@ -123,8 +125,6 @@ def make_logic(scenario: Scenario, camera: PinholeCamera, options: dict | None =
     """The onboard avoidance logic by its ``saa_core.logic`` name ("envelope": the paper's supervisor, with the
     post-end reading of ``saa.after_end``; the baselines; the variants). ``options`` go to the rule's constructor
     (a variant's parameters, e.g. when a study tunes them)."""
-    from saa_core.logic import make_logic as make_saa_logic
-
     return make_saa_logic(scenario.logic.value, scenario.saa, camera, **(options or {}))
 
 
@@ -192,8 +192,6 @@ class _Onboard:
         camera = PinholeCamera() if scenario.sensor.distortion_enabled else scenario.sensor.camera()
         self.derotate = self.view = None
         if scenario.roll_compensation:
-            from saa_core.derotation import LevelFrameView, derotate_roll
-
             self.derotate = derotate_roll
             self.view = LevelFrameView(camera)  # the body camera's view, asked with level-frame bearings
         self.logic = make_logic(scenario, self.view if self.view is not None else camera, logic_options)
@@ -264,8 +262,6 @@ class _Flight:
         self.wind = np.asarray(scenario.atmosphere.wind_ned_m_s, dtype=float)
         self.guidance = None  # the intruder's own rate commands (a behaviour, or its line in moving air)
         if intruder_track is not None:  # a time-stamped track, flown by the GA model's own track follower
-            from study.world.flight.track_follower import TrackFollower
-
             self.intruder.follow(TrackFollower(self.intruder, intruder_track))
         else:
             fly_straight(self.intruder, scenario.intruder)

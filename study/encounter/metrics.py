@@ -21,6 +21,7 @@ import numpy as np
 
 from study.encounter.log import EncounterLog
 from study.units import FT_M
+from study.world.flight.guidance import WaypointPath
 
 NMAC_HORIZONTAL_M = 500 * FT_M  # near mid-air collision: closer than 500 ft horizontally ...
 NMAC_VERTICAL_M = 100 * FT_M  # ... and 100 ft vertically at the same time
@@ -157,8 +158,6 @@ def planned_path_deviation_m(log: EncounterLog) -> np.ndarray:
     if np.any(log.wind_ned_m_s != 0.0):
         host = host - log.t_s[:, None] * log.wind_ned_m_s
     if log.path_waypoints_ned_m is not None:  # a waypoint host: distance from its polyline
-        from study.world.flight.guidance import WaypointPath
-
         route = WaypointPath(log.path_waypoints_ned_m)
         return np.array([route.cross_track_m(p) for p in host])
     return path_deviation_m(host, log.path_origin_ned_m, log.path_direction_ned)

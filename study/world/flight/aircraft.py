@@ -22,6 +22,7 @@ import re
 import sys
 import tempfile
 import time
+import xml.etree.ElementTree as ET
 from collections.abc import Iterator
 from dataclasses import dataclass
 from fractions import Fraction
@@ -125,8 +126,6 @@ def refuse_output_directives(xml_path: Path) -> None:
 
 @functools.lru_cache(maxsize=64)
 def _refuse_output_directives(xml_path: Path, version: tuple[int, int] | None) -> None:
-    import xml.etree.ElementTree as ET
-
     try:
         root = ET.parse(xml_path).getroot()
     except (OSError, ET.ParseError) as exc:

@@ -17,6 +17,8 @@ import argparse
 import re
 from pathlib import Path
 
+import jsbsim
+
 from study.world.flight.aircraft_registry import PROJECT_AIRCRAFT_DIR
 
 COPIED_MODELS = ("c172p",)  # JSBSim's Cessna 172P: the GA intruder of the designed studies
@@ -32,16 +34,12 @@ _HEADER = """<!--
 
 
 def bundled_xml(name: str) -> Path:
-    import jsbsim
-
     return Path(jsbsim.get_default_root_dir()) / "aircraft" / name / f"{name}.xml"
 
 
 def derived_xml(name: str) -> str:
     """The copy of bundled model ``name`` as text: the package's file, contacts removed, header after the XML
     declaration."""
-    import jsbsim
-
     if name not in COPIED_MODELS:
         raise ValueError(f"{name!r} is not a copied model; choose one of {', '.join(COPIED_MODELS)}")
     text = bundled_xml(name).read_text()

@@ -16,7 +16,11 @@ import functools
 import math
 import tomllib
 
+from study.errors import SAAStudyError
+from study.world.flight.aircraft import JSBSimAircraft
 from study.world.flight.aircraft_registry import PROJECT_AIRCRAFT_DIR, SUPPORTED_AIRCRAFT, check_aircraft
+from study.world.flight.geodesy import GeodeticOrigin
+from study.world.flight.vehicle import AircraftInit
 
 ENVELOPE_FILE = PROJECT_AIRCRAFT_DIR / "trim-envelopes.toml"
 ALTITUDES_M = (30.0, 500.0, 1000.0, 2000.0, 3000.0, 4500.0, 6000.0)
@@ -31,11 +35,6 @@ class TrimEnvelopeError(ValueError):
 
 def trims(model: str, airspeed_m_s: float, altitude_m: float) -> bool:
     """Whether ``model`` trims level at this speed and altitude and then holds its line for ``HOLD_S``."""
-    from study.errors import SAAStudyError
-    from study.world.flight.aircraft import JSBSimAircraft
-    from study.world.flight.geodesy import GeodeticOrigin
-    from study.world.flight.vehicle import AircraftInit
-
     origin = GeodeticOrigin(math.radians(47.0), math.radians(8.0), 0.0, 0.0)  # the loaders' default origin
     try:
         ac = JSBSimAircraft(model, origin=origin)  # a fresh model per point, as the engine flies

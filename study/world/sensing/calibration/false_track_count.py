@@ -36,6 +36,7 @@ from study.world.sensing.calibration.calibrate import (
 )
 from study.world.sensing.calibration.sensor_fit import FalseAlarmMeasurement
 from study.world.sensing.imaging.scene import BACKGROUNDS
+from study.world.sensing.sensor_profile import load_profile
 
 
 def chunk_seed(seed: int, background: str, chunk: int) -> np.random.SeedSequence:
@@ -191,8 +192,6 @@ def run(background: str, frames: int, out: Path, seed: int, progress=print) -> l
 
 
 def main(argv: list[str] | None = None) -> int:
-    from study.world.sensing.sensor_profile import load_profile
-
     parser = argparse.ArgumentParser(
         prog="python -m study.world.sensing.calibration.false_track_count", description=__doc__.splitlines()[0]
     )

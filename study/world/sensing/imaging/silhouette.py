@@ -32,6 +32,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from shapely import affinity
+from shapely.geometry import Point, box
+from shapely.ops import unary_union
+
 KINDS = ("ellipse", "rectangle")
 
 
@@ -80,9 +84,6 @@ def mirrored(parts: tuple[Primitive, ...]) -> tuple[Primitive, ...]:
 # which moves the HMM statistic by 1e-15 through OpenCV's vectorized paths; images are unaffected either way).
 def primitive_polygon(p: Primitive, vertices: int = 1440):
     """The primitive as a shapely polygon (an ellipse by ``vertices`` points: area within 3e-6 of pi a b)."""
-    from shapely import affinity
-    from shapely.geometry import Point, box
-
     if p.kind == "rectangle":
         shape = box(-0.5 * p.width_m, -0.5 * p.height_m, 0.5 * p.width_m, 0.5 * p.height_m)
     else:
@@ -92,8 +93,6 @@ def primitive_polygon(p: Primitive, vertices: int = 1440):
 
 def frontal_polygon(parts: tuple[Primitive, ...]):
     """The silhouette: the union of its primitives."""
-    from shapely.ops import unary_union
-
     return unary_union([primitive_polygon(p) for p in parts])
 
 
