@@ -1,7 +1,6 @@
 """The closed-loop engine: reproducibility, logging, outcomes, and the typed end of a diverged aircraft."""
 
 import dataclasses
-import math
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +9,7 @@ import pytest
 from study.encounter.engine import Outcome, run_encounter
 from study.encounter.scenario import load_scenario
 from study.world.flight.vehicle import AircraftInit
+from tests.conftest import assert_same_flight, moved_values
 
 
 @pytest.fixture(scope="module")
@@ -23,9 +23,7 @@ def head_on():
 
 def test_same_seed_same_flight_in_one_process(head_on):
     a, b = run_encounter(head_on), run_encounter(head_on)
-    np.testing.assert_array_equal(a.log.host_position_ned_m, b.log.host_position_ned_m)
-    np.testing.assert_array_equal(a.log.detection_px, b.log.detection_px)
-    assert a.metrics == b.metrics or repr(a.metrics) == repr(b.metrics)  # NaN-safe
+    assert_same_flight(a, b)
 
 
 def test_another_seed_changes_only_the_noise(head_on):
@@ -67,10 +65,6 @@ def test_ground_contact_ends_the_encounter_as_diverged_with_a_typed_error(head_o
     assert r.log.t_s[-1] <= r.failure.t_s + 0.1  # the log stops at the divergence
 
 
-def _same(a, b) -> bool:
-    return a == b or (isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b))
-
-
 @pytest.mark.parametrize(
     "study, arms",
     [
@@ -100,7 +94,7 @@ def test_metrics_only_recorder_gives_the_metrics_of_the_full_log(study, arms):
             full = run_encounter(sc, seed=int(record["flight_seed"]))
             lean = run_encounter(sc, seed=int(record["flight_seed"]), metrics_only=True)
             assert lean.outcome is full.outcome
-            moved = [n for n, v in full.metrics.items() if not _same(v, lean.metrics[n])]
+            moved = moved_values(full.metrics.as_dict(), lean.metrics.as_dict())
             assert not moved, f"{study} encounter {index} arm {arm['name']}: {moved}"
             models.add(sc.intruder.aircraft)
             manoeuvred.add(bool(full.metrics.maneuvered))

@@ -82,7 +82,7 @@ def test_constrained_mle_matches_a_numerical_maximisation():
     """The closed-form p21 under p_arm = theta p_ref equals a brute-force constrained maximum likelihood."""
     from scipy.optimize import minimize_scalar
 
-    from study.mc.stats import _constrained_p21
+    from study.mc.stats import constrained_p21
 
     for (n11, n12, n21, n22), theta in (
         ((1, 1, 7, 12), 0.4),
@@ -106,7 +106,7 @@ def test_constrained_mle_matches_a_numerical_maximisation():
         s = (n11 + n12 + n21) / n
         lo, hi = max(0.0, s * (1 - theta)), s / (1 + theta)
         best = minimize_scalar(nll, bounds=(lo, hi), method="bounded", options={"xatol": 1e-12})
-        assert _constrained_p21(n11, n12, n21, n, theta) == pytest.approx(best.x, abs=1e-6)
+        assert constrained_p21(n11, n12, n21, n, theta) == pytest.approx(best.x, abs=1e-6)
 
 
 @pytest.mark.parametrize(

@@ -60,7 +60,7 @@ def _scenario(saa_on: bool):
     )
 
 
-def _head_on_result(saa_on: bool = True) -> EncounterResult:
+def head_on_result(saa_on: bool = True) -> EncounterResult:
     t = np.arange(0.0, DURATION_S + 1e-9, DT_S)
     n = t.size
     lateral = SIDESTEP_M * (_smoothstep((t - 8.0) / 18.0) - _smoothstep((t - 36.0) / 12.0)) if saa_on else 0 * t
@@ -141,7 +141,7 @@ def _head_on_result(saa_on: bool = True) -> EncounterResult:
 
 @pytest.fixture(scope="module")
 def head_on():
-    return _head_on_result(True), _head_on_result(False)
+    return head_on_result(True), head_on_result(False)
 
 
 def _pdf_page_count(path: Path) -> int:

@@ -21,7 +21,7 @@ from study.mc.runner import fly_one
 from study.mc.stats import summarize
 from study.mc.store import ResultStore, load_results
 from study.mc.studyfile import parse_study
-from tests.test_reports import _head_on_result
+from tests.test_reports import head_on_result
 
 STUDY_TOML = """
 [study]
@@ -121,7 +121,7 @@ def test_the_sweep_is_found(frames):
 
 
 def test_study_report_pages_and_pngs(results_path, tmp_path):
-    reflown = [(_head_on_result(True), _head_on_result(False))]
+    reflown = [(head_on_result(True), head_on_result(False))]
     paths = write_study_report(results_path, tmp_path / "study.pdf", reflown, png_dir=tmp_path / "png")
     # summary, CDF, rates per arm, one sensitivity page, one failure map page (4 arms), one worst encounter
     assert _pages(paths[0]) == 6

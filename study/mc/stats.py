@@ -15,7 +15,7 @@ ratio of two paired proportions (Tang, Tang & Chan 2003; Nam & Blackwelder 2002)
 encounters on the same seeds, so their NMACs are correlated, which the Katz log interval (two independent
 binomials) ignores. The interval is every ratio theta that a score test of ``p_arm = theta p_ref`` does not reject,
 the variance taken at the maximum-likelihood cell probabilities under that hypothesis (closed form,
-``_constrained_p21``). It stays proper where a bootstrap over encounters degenerates: when the arm and the
+``constrained_p21``). It stays proper where a bootstrap over encounters degenerates: when the arm and the
 unequipped NMACs coincide encounter for encounter every resample gives the ratio 1, while the score interval is
 ``[k / (k + z^2), 1 + z^2 / k]``. Zero arm NMACs give ``[0, upper]``; zero unequipped NMACs give an undefined
 ratio (NaN) and ``[k_arm / z^2, inf]``. docs/monte-carlo.md has the choice and its coverage check.
@@ -70,7 +70,7 @@ class RiskRatio:
     note: str = ""
 
 
-def _constrained_p21(n11: int, n12: int, n21: int, n: int, theta: float) -> float:
+def constrained_p21(n11: int, n12: int, n21: int, n: int, theta: float) -> float:
     """Maximum-likelihood probability of the cell (arm no, unequipped yes) under ``p_arm = theta p_ref``: the
     feasible root of A x^2 + B x + C = 0 (Tang, Tang & Chan 2003, eq. 4)."""
     a = n * (1.0 + theta)
@@ -83,7 +83,7 @@ def paired_score_statistic(n11: int, n12: int, n21: int, n: int, theta: float) -
     """Score statistic of ``p_arm = theta p_ref`` for paired counts (n11 both, n12 arm only, n21 unequipped only);
     decreasing in theta, standard normal under the hypothesis for large n."""
     num = n11 + n12 - theta * (n11 + n21)
-    var = n * ((1.0 + theta) * _constrained_p21(n11, n12, n21, n, theta) + (n11 + n12 + n21) / n * (theta - 1.0))
+    var = n * ((1.0 + theta) * constrained_p21(n11, n12, n21, n, theta) + (n11 + n12 + n21) / n * (theta - 1.0))
     if var <= 0.0:
         return 0.0 if num == 0 else math.copysign(math.inf, num)
     return num / math.sqrt(var)
