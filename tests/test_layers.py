@@ -22,7 +22,7 @@ CONTRACTS = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["import
 MAX_FUNCTION_LINES = 60
 # Rooms whose long functions other sessions of issue 24 are shortening in parallel: a function over the limit there
 # is reported (xfail), anywhere else it fails. Empty it once they are merged.
-BEING_SHORTENED = ("saa_core/", "study/world/", "study/cli/", "study/mc/studyfile.py", "study/mc/variant_eval.py")
+BEING_SHORTENED = ("saa_core/", "study/world/", "study/cli/")
 
 
 def lint_imports(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:

@@ -43,7 +43,6 @@ from study.errors import SAAStudyError
 from study.mc.arms import ALIASES, PARAMETERS, _check_saa_combination, check_override
 from study.mc.source import StudyError, read_study_text
 from study.mc.store import encounter_records
-from study.world.flight.track_follower import ENVELOPE_MARGIN_M_S, GA_ENVELOPES, TimedTrack, select_model
 from study.world.flight.trim_envelope import TrimEnvelopeError, check_trimmable
 from study.world.flight.vehicle import AircraftInit
 
@@ -143,6 +142,9 @@ def encounter_record(study: EncounterStudy, enc, index: int, seed_key: int | Non
     """The record of one designed encounter (``study.airspace.pairing.Encounter``): the host on the design's line,
     the intruder started on its track with the GA model of its speed class (``study.world.flight.track_follower``).
     ``seed_key``: the index the flight seed is drawn for (default ``index``; a table's ``encounter_id``)."""
+    # lazy: loading a study imports no JSBSim (track_follower flies it; ~60 ms of import; test_trust_inputs.py)
+    from study.world.flight.track_follower import ENVELOPE_MARGIN_M_S, GA_ENVELOPES, TimedTrack, select_model
+
     tr = enc.intruder
     model = select_model(float(tr.airspeed_m_s.min()), float(tr.airspeed_m_s.max()))
     lo, hi = GA_ENVELOPES[model]

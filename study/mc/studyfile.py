@@ -247,20 +247,7 @@ def parse_study(source: str, text: str) -> Study | EncounterStudy:
     for table in ("host", "encounter"):
         if not isinstance(data.get(table), dict):
             raise StudyError(f"{source}: missing table [{table}]")
-    st = data["study"]
-    _check_keys(source, "study", st, STUDY_FIELDS)
-    for key in ("seed", "encounters"):
-        if key not in st:
-            raise StudyError(f"{_where(source, 'study')}: missing field {key!r}")
-    seed = int(_number(source, "study", "seed", st["seed"], 0, 2**63 - 1, integer=True))
-    n = int(_number(source, "study", "encounters", st["encounters"], 1, 10_000_000, integer=True))
-    after = float(_number(source, "study", "duration_after_cpa_s", st.get("duration_after_cpa_s", 20.0), 0.0, 600.0))
-    frac = float(
-        _number(source, "study", "non_threatening_fraction", st.get("non_threatening_fraction", 0.0), 0.0, 1.0)
-    )
-    name = st.get("name", Path(source).stem)
-    if not isinstance(name, str):
-        raise StudyError(f"{_where(source, 'study', 'name')} must be a string")
+    name, seed, n, after, frac = _parse_study_table(source, data["study"])
 
     host = _parse_host(source, data["host"])
     encounter = _parse_encounter(source, "encounter", data["encounter"], required=True)
@@ -272,16 +259,7 @@ def parse_study(source: str, text: str) -> Study | EncounterStudy:
     if frac > 0.0:
         _check_non_threatening(source, non_threatening, encounter)
 
-    fl = data.get("flight", {})
-    if not isinstance(fl, dict):
-        raise StudyError(f"{_where(source, 'flight')} must be a table, got {fl!r}")
-    _check_keys(source, "flight", fl, FLIGHT_FIELDS)
-    dynamics = fl.get("dynamics", FlightModel.KINEMATIC.value)  # a study's default: the paper's reference model
-    if dynamics not in tuple(FlightModel):
-        allowed = [m.value for m in FlightModel]
-        raise StudyError(f"{_where(source, 'flight', 'dynamics')} = {dynamics!r}; allowed {allowed}")
-    dynamics = FlightModel(dynamics)
-    rejoin = float(_number(source, "flight", "rejoin_tolerance_m", fl.get("rejoin_tolerance_m", 10.0), 0.01, 1e4))
+    dynamics, rejoin = _parse_flight(source, data.get("flight", {}))
 
     try:
         arms = parse_arms(source, data, seed)
@@ -307,6 +285,37 @@ def parse_study(source: str, text: str) -> Study | EncounterStudy:
         rejoin_tolerance_m=rejoin,
         arms=arms,
     )
+
+
+def _parse_study_table(source: str, st: dict[str, Any]) -> tuple[str, int, int, float, float]:
+    """``[study]``: name, seed, encounter count, duration after the CPA, non-threatening fraction."""
+    _check_keys(source, "study", st, STUDY_FIELDS)
+    for key in ("seed", "encounters"):
+        if key not in st:
+            raise StudyError(f"{_where(source, 'study')}: missing field {key!r}")
+    seed = int(_number(source, "study", "seed", st["seed"], 0, 2**63 - 1, integer=True))
+    n = int(_number(source, "study", "encounters", st["encounters"], 1, 10_000_000, integer=True))
+    after = float(_number(source, "study", "duration_after_cpa_s", st.get("duration_after_cpa_s", 20.0), 0.0, 600.0))
+    frac = float(
+        _number(source, "study", "non_threatening_fraction", st.get("non_threatening_fraction", 0.0), 0.0, 1.0)
+    )
+    name = st.get("name", Path(source).stem)
+    if not isinstance(name, str):
+        raise StudyError(f"{_where(source, 'study', 'name')} must be a string")
+    return name, seed, n, after, frac
+
+
+def _parse_flight(source: str, fl: Any) -> tuple[FlightModel, float]:
+    """``[flight]``: the flight model and the rejoin tolerance."""
+    if not isinstance(fl, dict):
+        raise StudyError(f"{_where(source, 'flight')} must be a table, got {fl!r}")
+    _check_keys(source, "flight", fl, FLIGHT_FIELDS)
+    dynamics = fl.get("dynamics", FlightModel.KINEMATIC.value)  # a study's default: the paper's reference model
+    if dynamics not in tuple(FlightModel):
+        allowed = [m.value for m in FlightModel]
+        raise StudyError(f"{_where(source, 'flight', 'dynamics')} = {dynamics!r}; allowed {allowed}")
+    rejoin = float(_number(source, "flight", "rejoin_tolerance_m", fl.get("rejoin_tolerance_m", 10.0), 0.01, 1e4))
+    return FlightModel(dynamics), rejoin
 
 
 def _check_flyable_arms(

@@ -168,20 +168,7 @@ def evaluate(
     bootstrap intervals over encounters, one resample shared by all arms and metrics:
     ``study.mc.stats.weighted_paired_summary``), and the weighted means of the path deviations."""
     arms = list(dict.fromkeys(results["arm"]))
-    unequipped = arms[0]
-    failed_enc = set(results.loc[results["failed"].astype(bool), "encounter"])
-    ok = results[~results["encounter"].isin(failed_enc)]
-    complete = ok.groupby("encounter")["arm"].nunique() == len(arms)
-    encs = np.array(sorted(complete[complete].index))
-    first = ok[ok["arm"] == unequipped].set_index("encounter").loc[encs]
-    column = {"view_10s": "first_detect_s", "fov_10s": "first_in_view_s"}
-    if subset in column:
-        keep = (first[column[subset]] <= first["t_cpa_s"] - VIEW_LEAD_S).to_numpy()
-        encs, first = encs[keep], first[keep]
-    elif subset != "all":
-        raise ValueError(f"subset must be 'all', 'view_10s' or 'fov_10s', got {subset!r}")
-    if encs.size == 0:
-        raise EncounterStudyError(f"no complete encounter in subset {subset!r}")
+    ok, encs, first = _subset(results, subset, arms)
     w = (first["weight"] * first["flux_weight_m_s"]).to_numpy(float)
     nmac = _pivot(ok, "nmac", encs, arms)
     base = nmac[:, [0]]
@@ -231,6 +218,24 @@ def evaluate(
             row[col] = float(np.average(_pivot(ok, col, encs, arms)[:, a], weights=w))
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def _subset(results: pd.DataFrame, subset: str, arms: list[str]):
+    """The runs of the encounters flown in every arm, those encounters of ``subset`` and their unequipped rows."""
+    failed_enc = set(results.loc[results["failed"].astype(bool), "encounter"])
+    ok = results[~results["encounter"].isin(failed_enc)]
+    complete = ok.groupby("encounter")["arm"].nunique() == len(arms)
+    encs = np.array(sorted(complete[complete].index))
+    first = ok[ok["arm"] == arms[0]].set_index("encounter").loc[encs]
+    column = {"view_10s": "first_detect_s", "fov_10s": "first_in_view_s"}
+    if subset in column:
+        keep = (first[column[subset]] <= first["t_cpa_s"] - VIEW_LEAD_S).to_numpy()
+        encs, first = encs[keep], first[keep]
+    elif subset != "all":
+        raise ValueError(f"subset must be 'all', 'view_10s' or 'fov_10s', got {subset!r}")
+    if encs.size == 0:
+        raise EncounterStudyError(f"no complete encounter in subset {subset!r}")
+    return ok, encs, first
 
 
 def _ci(p, lo, hi, digits=3) -> str:

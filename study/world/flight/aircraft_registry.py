@@ -9,8 +9,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import jsbsim
-
 from study.errors import SAAStudyError
 
 PROJECT_AIRCRAFT_DIR = Path(__file__).resolve().parents[3] / "aircraft"
@@ -36,6 +34,8 @@ def check_aircraft(name: object, where: str = "aircraft") -> str:
 
 def model_xml(name: str) -> Path:
     """The top-level XML file of a supported model."""
+    import jsbsim  # lazy: checking a name needs no JSBSim (~35 ms of import; test_trust_inputs.py)
+
     check_aircraft(name)
     if name in PROJECT_MODELS:
         return PROJECT_AIRCRAFT_DIR / name / f"{name}.xml"

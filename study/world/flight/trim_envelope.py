@@ -17,7 +17,6 @@ import math
 import tomllib
 
 from study.errors import SAAStudyError
-from study.world.flight.aircraft import JSBSimAircraft
 from study.world.flight.aircraft_registry import PROJECT_AIRCRAFT_DIR, SUPPORTED_AIRCRAFT, check_aircraft
 from study.world.flight.geodesy import GeodeticOrigin
 from study.world.flight.vehicle import AircraftInit
@@ -35,6 +34,9 @@ class TrimEnvelopeError(ValueError):
 
 def trims(model: str, airspeed_m_s: float, altitude_m: float) -> bool:
     """Whether ``model`` trims level at this speed and altitude and then holds its line for ``HOLD_S``."""
+    # lazy: the loaders read this module's table without JSBSim (~35-100 ms of import; test_trust_inputs.py)
+    from study.world.flight.aircraft import JSBSimAircraft
+
     origin = GeodeticOrigin(math.radians(47.0), math.radians(8.0), 0.0, 0.0)  # the loaders' default origin
     try:
         ac = JSBSimAircraft(model, origin=origin)  # a fresh model per point, as the engine flies
