@@ -1,13 +1,18 @@
 """Encounter sampling: straight-line geometry against the closed-form CPA, seeds alone vs in a batch."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from study.encounter.metrics import WELL_CLEAR_HORIZONTAL_M
+from study.mc.runner import fly_one
 from study.mc.sampling import aircraft_init, is_non_threatening, sample_encounter, sample_encounters
-from study.mc.studyfile import StudyError, parse_study
+from study.mc.source import StudySource
+from study.mc.studyfile import StudyError, load_study, parse_study
+
+ROOT = Path(__file__).resolve().parents[1]
 
 BASE = """
 [study]
@@ -162,3 +167,17 @@ def test_bad_distributions_name_the_file_and_field(line, field):
 def test_both_direction_fields_are_refused():
     with pytest.raises(StudyError, match="exactly one of relative_heading_rad and approach_bearing_rad"):
         study("relative_heading_rad = 3.0\napproach_bearing_rad = 0.0")
+
+
+def test_both_study_kinds_are_study_sources_that_the_runner_asks_alike():
+    """A sampled study and an encounter set answer the runner's questions the same way (``StudySource``): encounter
+    ``i`` is the one its own builder makes, a task's copy of the study builds the same one, and a run keeps it."""
+    studies = ROOT / "study" / "studies"
+    sampled, encounter_set = load_study(studies / "example.toml"), load_study(studies / "uncor.toml")
+    assert sampled.record(2) == sample_encounter(sampled, 2) and not sampled.ships_records
+    assert not encounter_set.ships_records  # the MIT LL model: every worker rebuilds encounter i from the seed
+    for study in (sampled, encounter_set):
+        assert isinstance(study, StudySource)
+        assert study.for_tasks().record(2) == study.record(2)
+        run = fly_one(study, 2, study.arms[1], "tests.test_mc_flights:fake_fly")
+        assert run.ok and run.record == study.record(2) and run.seed == study.record(2)["flight_seed"]
