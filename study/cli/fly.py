@@ -57,7 +57,7 @@ def _run(args) -> int:
     heading = math.radians(args.heading_deg)
     init = AircraftInit(model, (0.0, 0.0, -args.altitude), heading, 0.0, airspeed)
     try:
-        # lazy, off `saa --help` (import cost, -X importtime: JSBSim ~35 ms)
+        # lazy, off `saa --help` (import cost, -X importtime: trim envelopes ~40 ms)
         from study.world.flight.trim_envelope import check_trimmable
 
         # the envelope is tabled above sea level; this command flies above GeodeticOrigin's default height
@@ -118,7 +118,7 @@ def _run(args) -> int:
 
 def _trim_failed(model: str, airspeed_m_s: float, altitude_m: float, origin_height_m: float) -> str:
     """One line for a trim that failed: the aircraft, speed and altitude, and what to change."""
-    # lazy, off `saa --help` (import cost, -X importtime: JSBSim ~35 ms)
+    # lazy, off `saa --help` (import cost, -X importtime: trim envelopes ~40 ms)
     from study.world.flight.trim_envelope import envelopes, trimmable_range
 
     above_sea_m = origin_height_m + altitude_m
