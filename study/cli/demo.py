@@ -9,6 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
+from study.cli.run import format_summary
+from study.outputs import check_output, safe_name, write_report
+
 
 def register(sub) -> None:
     p = sub.add_parser("demo", help="the paper's head-on scenario in JSBSim, SAA on vs off, PDF report")
@@ -18,11 +21,11 @@ def register(sub) -> None:
 
 
 def _run(args) -> int:
+    # lazy, off `saa --help` (import cost, -X importtime: matplotlib ~1-3 s; engine ~2 s; scenario ~0.1 s)
     from reports.encounter_report import write_encounter_report
-    from study.cli.run import format_summary
     from study.encounter.engine import run_encounter
+    from study.encounter.exports import write_exports
     from study.encounter.scenario import load_scenario
-    from study.outputs import check_output, safe_name, write_report
 
     scenario = load_scenario(args.scenario)
     check_output(args.out, [scenario.source], "--out folder", folder=True)
@@ -37,8 +40,6 @@ def _run(args) -> int:
     print(why(on))
     paths = write_report(lambda p, d: write_encounter_report(on, off, p, png_dir=d), pdf, png_dir)
     print(f"report: {pdf} ({len(paths) - 1} PNG pages in {png_dir})")
-    from study.encounter.exports import write_exports
-
     write_exports(on, off, acmi=acmi, kml=kml)
     print(f"viewers: {acmi} (Tacview), {kml} (Google Earth)")
     return 0

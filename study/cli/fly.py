@@ -5,6 +5,14 @@ from __future__ import annotations
 import math
 import sys
 
+import numpy as np
+
+from study.cli import one_line
+from study.errors import AircraftDiverged, SAAStudyError
+from study.world.flight.autopilot import TurnMode
+from study.world.flight.geodesy import GeodeticOrigin
+from study.world.flight.vehicle import AircraftInit
+
 MODELS = {"host_uav": "host_uav", "c172p": "c172p"}  # the aircraft/ names, as scenarios and studies spell them
 DEFAULT_AIRSPEED_M_S = {"host_uav": 20.0, "c172p": 50.0}
 
@@ -31,12 +39,8 @@ def register(sub) -> None:
 
 
 def _run(args) -> int:
-    from study.errors import AircraftDiverged, SAAStudyError
+    # lazy, off `saa --help` (import cost, -X importtime: JSBSim ~35 ms)
     from study.world.flight.aircraft import JSBSimAircraft
-    from study.world.flight.autopilot import TurnMode
-    from study.world.flight.geodesy import GeodeticOrigin
-    from study.world.flight.trim_envelope import check_trimmable
-    from study.world.flight.vehicle import AircraftInit
 
     refused = _refused_flag(args)
     if refused:
@@ -50,6 +54,9 @@ def _run(args) -> int:
     origin_height_m = GeodeticOrigin().height_m
     above_sea_m = origin_height_m + args.altitude
     try:
+        # lazy, off `saa --help` (import cost, -X importtime: trim envelopes ~40 ms)
+        from study.world.flight.trim_envelope import check_trimmable
+
         check_trimmable(model, (airspeed, airspeed), (above_sea_m, above_sea_m), "saa fly", "--airspeed")
     except ValueError as exc:
         print(exc, file=sys.stderr)
@@ -63,8 +70,6 @@ def _run(args) -> int:
     try:
         states = _fly(ac, args, heading, airspeed)
     except SAAStudyError as err:
-        from study.cli import one_line
-
         print(f"saa fly: {one_line(err)}", file=sys.stderr)
         return 1
     _print_summary(ac, args, states, heading, airspeed)
@@ -104,8 +109,6 @@ def _fly(ac, args, heading_rad: float, airspeed_m_s: float) -> list:
 
 
 def _print_summary(ac, args, log: list, heading: float, airspeed: float) -> None:
-    import numpy as np
-
     trim = ac.trim
     alt = np.array([s.altitude_m for s in log])
     spd = np.array([s.airspeed_m_s for s in log])
@@ -135,6 +138,7 @@ def _print_summary(ac, args, log: list, heading: float, airspeed: float) -> None
 
 def _trim_failed(model: str, airspeed_m_s: float, altitude_m: float, origin_height_m: float) -> str:
     """One line for a trim that failed: the aircraft, speed and altitude, and what to change."""
+    # lazy, off `saa --help` (import cost, -X importtime: trim envelopes ~40 ms)
     from study.world.flight.trim_envelope import envelopes, trimmable_range
 
     above_sea_m = origin_height_m + altitude_m

@@ -20,9 +20,11 @@ from typing import Any
 
 import numpy as np
 
+from saa_core.params import SAAParams
 from study.encounter import schema
 from study.encounter.logics import PluginLogic, logic_options, resolve_logic
 from study.mc.distributions import DistributionError, parse_distribution
+from study.world.sensing.sensor_params import SensorParams
 
 UNEQUIPPED = "unequipped"
 # The fields of an explicit [[arm]]; dimension and value place it in a stress study (study.mc.stress).
@@ -77,9 +79,6 @@ def _check_overrides(where: str, overrides: dict[str, Any]) -> dict[str, Any]:
 
 def _check_saa_combination(where: str, overrides: dict[str, Any]) -> None:
     """Cross-field rules (e.g. r_th_rad >= r0_rad) are SAAParams' and SensorParams' own; build both to apply them."""
-    from saa_core.params import SAAParams
-    from study.world.sensing.sensor_params import SensorParams
-
     groups = split_overrides(overrides)
     # A plug-in logic's parameters are checked by its own declared schema, before any flight.
     logic = resolve_logic(f"{where}: saa.logic", groups["saa"].get("logic", "envelope"))

@@ -34,8 +34,17 @@ from typing import Any
 
 import numpy as np
 
-from study.mc.arms import check_override
-from study.mc.studyfile import StudyError, read_study_text
+from study.airspace.pairing import Encounter, PairingDesign, pair
+from study.airspace.uncor import AIRSPACE_CLASSES, MODELS, Conditioning, Track, UncorrelatedModel, model_path
+from study.encounter.clock import FrameRateError, check_frame_rate
+from study.encounter.scenario import load_scenario
+from study.encounter.track_file import read_encounters
+from study.errors import SAAStudyError
+from study.mc.arms import ALIASES, PARAMETERS, _check_saa_combination, check_override
+from study.mc.source import StudyError, read_study_text
+from study.mc.store import encounter_records
+from study.world.flight.trim_envelope import TrimEnvelopeError, check_trimmable
+from study.world.flight.vehicle import AircraftInit
 
 SOURCES = ("mitll-uncor", "table")
 TOP_LEVEL = ("encounters", "host", "arm")
@@ -64,9 +73,8 @@ def is_encounter_study(data: dict[str, Any]) -> bool:
 
 @dataclass(frozen=True)
 class EncounterStudy:
-    """A parsed encounter-set study; picklable (the runner ships it to Dask workers). The attributes the runner
-    and the store read are those of ``study.mc.studyfile.Study``: source, text, data, name, seed, n_encounters,
-    arms, canonical_json()."""
+    """A parsed encounter-set study (a ``study.mc.source.StudySource``); picklable (the runner ships it to Dask
+    workers)."""
 
     source: str
     text: str
@@ -107,8 +115,6 @@ class EncounterStudy:
             if self.table_records is None:
                 raise StudyError(f"{self.source}: encounter {index}: the table's records were not shipped")
             return self.table_records[index]
-        from study.airspace.pairing import PairingDesign, pair
-        from study.airspace.uncor import Conditioning
 
         design = PairingDesign(
             host_speed_m_s=self.host_speed_m_s,
@@ -124,8 +130,6 @@ class EncounterStudy:
 
 @functools.lru_cache(maxsize=4)
 def _model(name: str):
-    from study.airspace.uncor import UncorrelatedModel
-
     return UncorrelatedModel(name)
 
 
@@ -138,8 +142,8 @@ def encounter_record(study: EncounterStudy, enc, index: int, seed_key: int | Non
     """The record of one designed encounter (``study.airspace.pairing.Encounter``): the host on the design's line,
     the intruder started on its track with the GA model of its speed class (``study.world.flight.track_follower``).
     ``seed_key``: the index the flight seed is drawn for (default ``index``; a table's ``encounter_id``)."""
+    # lazy: loading a study imports no JSBSim (track_follower flies it; ~60 ms of import; test_trust_inputs.py)
     from study.world.flight.track_follower import ENVELOPE_MARGIN_M_S, GA_ENVELOPES, TimedTrack, select_model
-    from study.world.flight.vehicle import AircraftInit
 
     tr = enc.intruder
     model = select_model(float(tr.airspeed_m_s.min()), float(tr.airspeed_m_s.max()))
@@ -195,8 +199,6 @@ def track_record(track) -> dict[str, list]:
 
 def track_of(record: dict[str, Any]):
     """The ``Track`` of a record's ``track``."""
-    from study.airspace.uncor import Track
-
     t = record["track"]
     return Track(**{k: np.asarray(t[k], float) for k in TRACK_KEYS})
 
@@ -204,15 +206,11 @@ def track_of(record: dict[str, Any]):
 def stored_encounters(path) -> list[tuple[int, Any]]:
     """``(encounter_index, Encounter)`` of every encounter of an encounter-set store that has its track stored
     (``study.mc.store``), in index order: the flown set, for ``study.encounter.track_file.write_encounters``."""
-    from study.mc.store import encounter_records
-
     return [(i, encounter_of(rec)) for i, rec in encounter_records(path).items()]
 
 
 def encounter_of(record: dict[str, Any]):
     """The ``study.airspace.pairing.Encounter`` a record was built from (what an encounter-set file holds)."""
-    from study.airspace.pairing import Encounter
-
     g = record["geometry"]
     return Encounter(
         tca_s=g["tca_s"],
@@ -259,8 +257,6 @@ def _real(source: str, table: str, key: str, value: Any, low: float, high: float
 
 
 def _bare_names() -> dict[str, list[str]]:
-    from study.mc.arms import ALIASES, PARAMETERS
-
     out: dict[str, list[str]] = {}
     for name in (*PARAMETERS, *ALIASES):
         out.setdefault(name.split(".", 1)[1], []).append(name)
@@ -319,9 +315,6 @@ def _base_options(source: str, scenario_path: str) -> dict[str, Any]:
 
 
 def _arms(source: str, raw: Any, base: dict[str, Any], physics_rate_hz: float) -> list[dict[str, Any]]:
-    from study.encounter.clock import FrameRateError, check_frame_rate
-    from study.mc.arms import _check_saa_combination
-
     if not isinstance(raw, list) or not raw:
         raise StudyError(
             f"{source}: [[arm]]: give the arms as [[arm]] tables, the first the unequipped one (saa = false)"
@@ -360,18 +353,11 @@ def _arms(source: str, raw: Any, base: dict[str, Any], physics_rate_hz: float) -
 
 
 def _alias(name: str) -> str:
-    from study.mc.arms import ALIASES
-
     return ALIASES.get(name, name)
 
 
 def parse_encounter_study(source: str, text: str, data: dict[str, Any] | None = None) -> EncounterStudy:
     """Parse and validate an encounter-set study; every error is one ``StudyError`` line naming file and field."""
-    from study.airspace.uncor import AIRSPACE_CLASSES, MODELS, model_path
-    from study.encounter.scenario import load_scenario
-    from study.errors import SAAStudyError
-    from study.world.flight.trim_envelope import TrimEnvelopeError, check_trimmable
-
     if data is None:
         try:
             data = tomllib.loads(text)
@@ -380,6 +366,45 @@ def parse_encounter_study(source: str, text: str, data: dict[str, Any] | None = 
     _keys(source, "<top level>", data, TOP_LEVEL)
     enc = _keys(source, "encounters", data.get("encounters", {}), ENCOUNTER_FIELDS)
     host = _keys(source, "host", data.get("host", {}), HOST_FIELDS)
+    design = _design_fields(source, enc)
+    base, speed, alt = _host_fields(source, host)
+    options = _base_options(source, base.source)
+    flight = {
+        "dynamics": "jsbsim",
+        "physics_rate_hz": float(base.physics_rate_hz),
+        "origin": [base.origin_lat_deg, base.origin_lon_deg, base.origin_height_m],
+        "rejoin_tolerance_m": float(base.rejoin_tolerance_m),
+    }
+    arms = _arms(source, data.get("arm"), options, base.physics_rate_hz)
+    study = EncounterStudy(
+        source=source,
+        text=text,
+        data=data,
+        name=Path(source).stem,
+        arms=arms,
+        host_aircraft=base.host.aircraft,
+        host_speed_m_s=speed,
+        host_altitude_m=alt,
+        flight=flight,
+        **design,
+    )
+    if study.encounter_source == "table":
+        if not isinstance(enc.get("table"), str):
+            raise StudyError(
+                f'{_where(source, "encounters", "table")}: source = "table" needs the encounter-set '
+                "file (.csv or .parquet, docs/encounter-model.md)"
+            )
+        table = str(Path(source).parent / enc["table"])
+        records = _table_records(study, table)
+        n = min(study.n_encounters, len(records))
+        study = dataclasses.replace(study, table=table, table_records=records, n_encounters=n)
+    elif "table" in enc:
+        raise StudyError(f'{_where(source, "encounters", "table")}: only with source = "table"')
+    return study
+
+
+def _design_fields(source: str, enc: dict[str, Any]) -> dict[str, Any]:
+    """The ``EncounterStudy`` fields of the ``[encounters]`` table: source, count, seed and pairing design."""
     kind = enc.get("source", "mitll-uncor")
     if kind not in SOURCES:
         raise StudyError(f"{_where(source, 'encounters', 'source')} = {kind!r}; allowed {', '.join(SOURCES)}")
@@ -402,7 +427,19 @@ def parse_encounter_study(source: str, text: str, data: dict[str, Any] | None = 
     lo = _int(source, "encounters", "tca_s[0]", tca[0], 5, 600)
     hi = _int(source, "encounters", "tca_s[1]", tca[1], lo, 600)
     after = _int(source, "encounters", "after_tca_s", enc.get("after_tca_s", 30), 1, 600)
+    return {
+        "seed": seed,
+        "n_encounters": n,
+        "encounter_source": kind,
+        "model": model,
+        "airspace_class": cls,
+        "tca_s": (lo, hi),
+        "after_tca_s": after,
+    }
 
+
+def _host_fields(source: str, host: dict[str, Any]):
+    """The ``[host]`` table: its base scenario, airspeed and altitude (checked to trim)."""
     scenario_name = host.get("scenario", "paper-1-head-on")
     if not isinstance(scenario_name, str) or not scenario_name:
         raise StudyError(
@@ -419,52 +456,10 @@ def parse_encounter_study(source: str, text: str, data: dict[str, Any] | None = 
         check_trimmable(base.host.aircraft, (speed, speed), (alt, alt), _where(source, "host"))
     except TrimEnvelopeError as exc:
         raise StudyError(str(exc)) from None
-    options = _base_options(source, base.source)
-    flight = {
-        "dynamics": "jsbsim",
-        "physics_rate_hz": float(base.physics_rate_hz),
-        "origin": [base.origin_lat_deg, base.origin_lon_deg, base.origin_height_m],
-        "rejoin_tolerance_m": float(base.rejoin_tolerance_m),
-    }
-    arms = _arms(source, data.get("arm"), options, base.physics_rate_hz)
-
-    table, records = None, None
-    study = EncounterStudy(
-        source=source,
-        text=text,
-        data=data,
-        name=Path(source).stem,
-        seed=seed,
-        n_encounters=n,
-        arms=arms,
-        encounter_source=kind,
-        model=model,
-        airspace_class=cls,
-        tca_s=(lo, hi),
-        after_tca_s=after,
-        host_aircraft=base.host.aircraft,
-        host_speed_m_s=speed,
-        host_altitude_m=alt,
-        flight=flight,
-    )
-    if kind == "table":
-        if not isinstance(enc.get("table"), str):
-            raise StudyError(
-                f'{_where(source, "encounters", "table")}: source = "table" needs the encounter-set '
-                "file (.csv or .parquet, docs/encounter-model.md)"
-            )
-        table = str(Path(source).parent / enc["table"])
-        records = _table_records(study, table)
-        n = min(n, len(records))
-        study = dataclasses.replace(study, table=table, table_records=records, n_encounters=n)
-    elif "table" in enc:
-        raise StudyError(f'{_where(source, "encounters", "table")}: only with source = "table"')
-    return study
+    return base, speed, alt
 
 
 def _table_records(study: EncounterStudy, table: str) -> tuple[dict[str, Any], ...]:
-    from study.encounter.track_file import read_encounters
-
     pairs = read_encounters(table, with_ids=True)
     if not pairs:
         raise StudyError(f"{table}: no encounter in the file")

@@ -22,8 +22,16 @@ from pathlib import Path
 from typing import Any
 
 from study.checks import integer_in, real_in
+from study.encounter.clock import check_frame_rate
+from study.encounter.flyable import problem
 from study.encounter.metrics import WELL_CLEAR_HORIZONTAL_M, WELL_CLEAR_VERTICAL_M
+from study.mc.arms import parse_arms
 from study.mc.distributions import Distribution, DistributionError, parse_distribution
+from study.mc.encounter_study import EncounterStudy, is_encounter_study, parse_encounter_study
+from study.mc.sampling import sample_encounter
+from study.mc.source import StudyError, read_study_text
+from study.world.flight.aircraft_registry import check_aircraft
+from study.world.flight.trim_envelope import check_trimmable
 from study.world.flight.vehicle import FlightModel
 
 ENCOUNTER_FIELDS = (
@@ -56,13 +64,10 @@ TOP_LEVEL = (
 )
 
 
-class StudyError(ValueError):
-    """A study file that cannot be run; the message names the file and the field."""
-
-
 @dataclass(frozen=True)
 class Study:
-    """A parsed study; picklable, so it can be shipped to Dask workers as is."""
+    """A parsed sampled study (a ``study.mc.source.StudySource``); picklable, so it can be shipped to Dask workers
+    as is."""
 
     source: str  # file path as given (for messages)
     text: str  # the TOML text as read
@@ -84,6 +89,17 @@ class Study:
         data = json.loads(json.dumps(self.data, default=str))
         data.get("study", {}).pop("encounters", None)
         return json.dumps(data, sort_keys=True, separators=(",", ":"))
+
+    def record(self, index: int) -> dict[str, Any]:
+        """Encounter ``index``, drawn from the study's laws (``study.mc.sampling``)."""
+        return sample_encounter(self, index)
+
+    @property
+    def ships_records(self) -> bool:
+        return False  # every worker draws its encounters from the study alone
+
+    def for_tasks(self) -> Study:
+        return self
 
 
 def _where(source: str, table: str, key: str | None = None) -> str:
@@ -214,18 +230,14 @@ def _check_non_threatening(source: str, nt: dict[str, Any], encounter: dict[str,
         )
 
 
-def parse_study(source: str, text: str) -> Study:
+def parse_study(source: str, text: str) -> Study | EncounterStudy:
     """Parse and validate the TOML text of a study; ``source`` names it in error messages. A study with an
     ``[encounters]`` table is an encounter set and comes back as ``study.mc.encounter_study.EncounterStudy``
-    (the same attributes for the runner and the store)."""
-    from study.mc.arms import parse_arms  # arms imports this module's StudyError
-
+    (both are ``study.mc.source.StudySource``)."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise StudyError(f"{source}: not valid TOML: {exc}") from None
-    from study.mc.encounter_study import is_encounter_study, parse_encounter_study
-
     if is_encounter_study(data):  # an encounter set (MIT LL model or a table) instead of sampling laws
         return parse_encounter_study(source, text, data)
     _check_keys(source, "<top level>", data, TOP_LEVEL)
@@ -236,20 +248,7 @@ def parse_study(source: str, text: str) -> Study:
     for table in ("host", "encounter"):
         if not isinstance(data.get(table), dict):
             raise StudyError(f"{source}: missing table [{table}]")
-    st = data["study"]
-    _check_keys(source, "study", st, STUDY_FIELDS)
-    for key in ("seed", "encounters"):
-        if key not in st:
-            raise StudyError(f"{_where(source, 'study')}: missing field {key!r}")
-    seed = int(_number(source, "study", "seed", st["seed"], 0, 2**63 - 1, integer=True))
-    n = int(_number(source, "study", "encounters", st["encounters"], 1, 10_000_000, integer=True))
-    after = float(_number(source, "study", "duration_after_cpa_s", st.get("duration_after_cpa_s", 20.0), 0.0, 600.0))
-    frac = float(
-        _number(source, "study", "non_threatening_fraction", st.get("non_threatening_fraction", 0.0), 0.0, 1.0)
-    )
-    name = st.get("name", Path(source).stem)
-    if not isinstance(name, str):
-        raise StudyError(f"{_where(source, 'study', 'name')} must be a string")
+    name, seed, n, after, frac = _parse_study_table(source, data["study"])
 
     host = _parse_host(source, data["host"])
     encounter = _parse_encounter(source, "encounter", data["encounter"], required=True)
@@ -261,16 +260,7 @@ def parse_study(source: str, text: str) -> Study:
     if frac > 0.0:
         _check_non_threatening(source, non_threatening, encounter)
 
-    fl = data.get("flight", {})
-    if not isinstance(fl, dict):
-        raise StudyError(f"{_where(source, 'flight')} must be a table, got {fl!r}")
-    _check_keys(source, "flight", fl, FLIGHT_FIELDS)
-    dynamics = fl.get("dynamics", FlightModel.KINEMATIC.value)  # a study's default: the paper's reference model
-    if dynamics not in tuple(FlightModel):
-        allowed = [m.value for m in FlightModel]
-        raise StudyError(f"{_where(source, 'flight', 'dynamics')} = {dynamics!r}; allowed {allowed}")
-    dynamics = FlightModel(dynamics)
-    rejoin = float(_number(source, "flight", "rejoin_tolerance_m", fl.get("rejoin_tolerance_m", 10.0), 0.01, 1e4))
+    dynamics, rejoin = _parse_flight(source, data.get("flight", {}))
 
     try:
         arms = parse_arms(source, data, seed)
@@ -298,6 +288,37 @@ def parse_study(source: str, text: str) -> Study:
     )
 
 
+def _parse_study_table(source: str, st: dict[str, Any]) -> tuple[str, int, int, float, float]:
+    """``[study]``: name, seed, encounter count, duration after the CPA, non-threatening fraction."""
+    _check_keys(source, "study", st, STUDY_FIELDS)
+    for key in ("seed", "encounters"):
+        if key not in st:
+            raise StudyError(f"{_where(source, 'study')}: missing field {key!r}")
+    seed = int(_number(source, "study", "seed", st["seed"], 0, 2**63 - 1, integer=True))
+    n = int(_number(source, "study", "encounters", st["encounters"], 1, 10_000_000, integer=True))
+    after = float(_number(source, "study", "duration_after_cpa_s", st.get("duration_after_cpa_s", 20.0), 0.0, 600.0))
+    frac = float(
+        _number(source, "study", "non_threatening_fraction", st.get("non_threatening_fraction", 0.0), 0.0, 1.0)
+    )
+    name = st.get("name", Path(source).stem)
+    if not isinstance(name, str):
+        raise StudyError(f"{_where(source, 'study', 'name')} must be a string")
+    return name, seed, n, after, frac
+
+
+def _parse_flight(source: str, fl: Any) -> tuple[FlightModel, float]:
+    """``[flight]``: the flight model and the rejoin tolerance."""
+    if not isinstance(fl, dict):
+        raise StudyError(f"{_where(source, 'flight')} must be a table, got {fl!r}")
+    _check_keys(source, "flight", fl, FLIGHT_FIELDS)
+    dynamics = fl.get("dynamics", FlightModel.KINEMATIC.value)  # a study's default: the paper's reference model
+    if dynamics not in tuple(FlightModel):
+        allowed = [m.value for m in FlightModel]
+        raise StudyError(f"{_where(source, 'flight', 'dynamics')} = {dynamics!r}; allowed {allowed}")
+    rejoin = float(_number(source, "flight", "rejoin_tolerance_m", fl.get("rejoin_tolerance_m", 10.0), 0.01, 1e4))
+    return FlightModel(dynamics), rejoin
+
+
 def _check_flyable_arms(
     source: str,
     dynamics: FlightModel,
@@ -307,8 +328,6 @@ def _check_flyable_arms(
 ) -> None:
     """Every arm, with every intruder model it may be sampled with, under the rules its flights will be built with
     (``study.encounter.flyable``; ``study.encounter.scenario.check_flyable`` applies the same to each scenario)."""
-    from study.encounter.flyable import problem
-
     intruders: set[str] = set()
     for table in (encounter, non_threatening):
         law = table.get("intruder_aircraft")
@@ -336,10 +355,6 @@ def _check_aircraft_and_rates(
     """Before the first run: every aircraft name is a supported one, every airspeed it may be sampled at trims
     (JSBSim; ``study.world.flight.trim_envelope``, at the altitudes its start may take) and every frame rate (base
     ``[sensor]`` and each arm's) divides the physics rate (``study.encounter.clock``)."""
-    from study.encounter.clock import check_frame_rate
-    from study.world.flight.aircraft_registry import check_aircraft
-    from study.world.flight.trim_envelope import check_trimmable
-
     try:
         hosts = [check_aircraft(a, f"{_where(source, 'host', 'aircraft')}") for a in host["aircraft"].support()]
         intruders: set[str] = set()
@@ -375,13 +390,5 @@ def _check_aircraft_and_rates(
         raise StudyError(str(exc)) from None
 
 
-def read_study_text(path: str | Path) -> str:
-    """A study file's text, or a one-line StudyError naming the file."""
-    try:
-        return Path(path).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise StudyError(f"{path}: cannot read the study file: {exc}") from None
-
-
-def load_study(path: str | Path) -> Study:
+def load_study(path: str | Path) -> Study | EncounterStudy:
     return parse_study(str(path), read_study_text(path))

@@ -34,7 +34,7 @@ def check_aircraft(name: object, where: str = "aircraft") -> str:
 
 def model_xml(name: str) -> Path:
     """The top-level XML file of a supported model."""
-    import jsbsim
+    import jsbsim  # lazy: checking a name needs no JSBSim (~35 ms of import; test_trust_inputs.py)
 
     check_aircraft(name)
     if name in PROJECT_MODELS:
