@@ -108,6 +108,14 @@ class PinholeCamera:
         v = self.cy_px - self.fy_px * np.tan(el) / np.cos(az)
         return _scalar_or_array(u), _scalar_or_array(v)
 
+    def pixel_of_body_xyz(self, x_b: float, y_b: float, z_b: float) -> tuple[float, float] | None:
+        """Pixel ``(u_px, v_px)`` of a body-frame point, ``u = cx + fx y_b / x_b``, ``v = cy + fy z_b / x_b``
+        (floats, not checked); None behind or beside the camera (``x_b <= 0``). Inside the image only if
+        ``contains_pixel``."""
+        if x_b <= 0.0:
+            return None
+        return self.width_px / 2.0 + self._fx * y_b / x_b, self.height_px / 2.0 + self._fy * z_b / x_b
+
     def pixel_to_bearing(self, u_px, v_px):
         """Bearing ``(azimuth_rad, elevation_rad)`` of the ray through pixel ``(u_px, v_px)``."""
         if _floats(u_px, v_px):
@@ -126,6 +134,9 @@ class PinholeCamera:
 
     def contains_pixel(self, u_px, v_px):
         """True where the pixel lies inside the closed image rectangle ``[0, W] x [0, H]``."""
+        if _floats(u_px, v_px):
+            _finite_floats(("u_px", "v_px"), u_px, v_px)
+            return 0.0 <= u_px <= self.width_px and 0.0 <= v_px <= self.height_px
         u = _finite_array("u_px", u_px)
         v = _finite_array("v_px", v_px)
         inside = (u >= 0.0) & (u <= self.width_px) & (v >= 0.0) & (v <= self.height_px)

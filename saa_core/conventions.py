@@ -48,6 +48,8 @@ import math
 
 import numpy as np
 
+from saa_core.types import floats
+
 
 def clip(x: float, lo: float, hi: float) -> float:
     """``x`` limited to [lo, hi]: ``float(np.clip(x, lo, hi))`` for a scalar (NaN stays NaN) at a tenth of the cost."""
@@ -87,6 +89,17 @@ def rotate_transposed(rows, x: float, y: float, z: float) -> tuple[float, float,
     """``R.T @ (x, y, z)`` for a rotation given by its rows: the inverse rotation."""
     (a, b, c), (d, e, f), (g, h, i) = rows
     return a * x + d * y + g * z, b * x + e * y + h * z, c * x + f * y + i * z
+
+
+def body_xyz(own, target_position_ned_m) -> tuple[float, float, float]:
+    """The target's position relative to ``own`` in ``own``'s body axes (m), floats: ``R_bn (p_target - p_own)``.
+
+    ``own`` is anything with ``position_ned_m`` and the 3-2-1 ``roll_rad``, ``pitch_rad``, ``yaw_rad`` (an
+    ``OwnState``, or the simulator's aircraft state): the camera's view of an intruder and its true bearing."""
+    n_t, e_t, d_t = floats(target_position_ned_m)
+    n_o, e_o, d_o = floats(own.position_ned_m)
+    rows = body_from_ned_rows(own.roll_rad, own.pitch_rad, own.yaw_rad)
+    return rotate(rows, n_t - n_o, e_t - e_o, d_t - d_o)
 
 
 def rotation_body_from_ned(roll_rad: float, pitch_rad: float, yaw_rad: float) -> np.ndarray:

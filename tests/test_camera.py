@@ -111,6 +111,29 @@ def test_contains_pixel():
     np.testing.assert_array_equal(CAM.contains_pixel([10.0, 2000.0], [10.0, 10.0]), [True, False])
 
 
+@settings(max_examples=200, deadline=None)
+@given(st.floats(-0.9, 0.9), st.floats(-0.6, 0.6), st.floats(1.0, 5000.0))
+def test_pixel_of_body_point_is_the_pixel_of_its_bearing(az, el, range_m):
+    # The y/x pinhole of a body point against the tan form of its bearing (independent arithmetic).
+    x, y, z = range_m * line_of_sight_body(az, el)
+    np.testing.assert_allclose(CAM.pixel_of_body_xyz(x, y, z), CAM.bearing_to_pixel(az, el), rtol=0, atol=1e-7)
+
+
+def test_pixel_of_body_point_closed_form_and_behind():
+    # 100 m ahead, 10 m right, 5 m down: u = 960 + fx / 10, v = 540 + fy / 20.
+    u, v = CAM.pixel_of_body_xyz(100.0, 10.0, 5.0)
+    assert u == pytest.approx(960.0 + CAM.fx_px / 10.0, abs=1e-12)
+    assert v == pytest.approx(540.0 + CAM.fy_px / 20.0, abs=1e-12)
+    assert CAM.pixel_of_body_xyz(0.0, 1.0, 0.0) is None and CAM.pixel_of_body_xyz(-5.0, 0.0, 0.0) is None
+
+
+def test_contains_pixel_floats_match_arrays():
+    for u, v in ((0.0, 0.0), (1920.0, 1080.0), (-1e-9, 3.0), (3.0, 1080.0 + 1e-9), (960.0, 540.0)):
+        assert CAM.contains_pixel(u, v) == bool(CAM.contains_pixel(np.array([u]), np.array([v]))[0])
+    with pytest.raises(ValueError, match="v_px"):
+        CAM.contains_pixel(1.0, math.nan)
+
+
 def test_behind_bearing_cannot_be_projected():
     with pytest.raises(ValueError, match="azimuth_rad"):
         CAM.bearing_to_pixel(math.pi, 0.0)
