@@ -1,7 +1,9 @@
-"""The world's per-frame fast forms (docs/speed.md, step 14) against the code they replace, bit for bit."""
+"""The world's per-frame forms (docs/speed.md, step 14): the generated sample reader, the state and the checks read
+from it, the log's columns and metrics, the intruder flown ahead; bit for bit where they replaced other code."""
 
 from __future__ import annotations
 
+import collections
 import itertools
 import math
 
@@ -13,10 +15,11 @@ from study.encounter.engine import column
 from study.encounter.metrics import avoidance_intervals, count_mode_switches, cylinder_violated
 from study.errors import AircraftDiverged
 from study.units import FT_M
+from study.world.flight import properties as P
 from study.world.flight.aircraft import DivergenceLimits, JSBSimAircraft
-from study.world.flight.geodesy import GeodeticOrigin, LocalFrame
 from study.world.flight.properties import make_reader
 from study.world.flight.state import AircraftState
+from study.world.flight.vehicle import AircraftInit
 
 _SPECIALS = (math.nan, math.inf, -math.inf, -0.0, 0.0, 5e-324, 1e308)
 
@@ -33,98 +36,59 @@ def _same(a, b) -> bool:
 def test_generated_reader_equals_the_comprehension_it_replaces():
     rng = np.random.default_rng(11)
     for n in (0, 1, 4, 20, 33):
+        record = collections.namedtuple(f"Record{n}", [f"f{i}" for i in range(n)])
         for _ in range(50):
             values = [float(x) for x in rng.normal(0.0, 10.0 ** rng.integers(-3, 8), n)]
             for i in rng.integers(0, max(n, 1), n // 4):
                 values[i] = _SPECIALS[rng.integers(len(_SPECIALS))]
             factors = [float(rng.choice([1.0, FT_M, 0.5144444, -2.0, 1e-300])) for _ in range(n)]
             getters = [(lambda v=v: v) for v in values]
-            want = [get() * k for get, k in zip(getters, factors, strict=True)]
-            got = make_reader(getters, factors)()
-            assert len(got) == n and all(_same(a, b) for a, b in zip(want, got, strict=True))
+            want = record._make(get() * k for get, k in zip(getters, factors, strict=True))
+            got = make_reader(record, getters, factors)()
+            assert type(got) is record and len(got) == n and all(_same(a, b) for a, b in zip(want, got, strict=True))
     with pytest.raises(ValueError, match="unit factors"):
-        make_reader([lambda: 1.0], [])
+        make_reader(collections.namedtuple("One", "x"), [lambda: 1.0], [])
 
 
-def _bare_aircraft(limits: DivergenceLimits) -> JSBSimAircraft:
-    """The attributes ``_check`` and ``_state_from`` read, without a JSBSim model."""
-    ac = object.__new__(JSBSimAircraft)
-    ac.name, ac.rate_hz, ac.limits = "host", 120.0, limits
-    ac._steps, ac._last_check_s, ac._stall_s, ac._t0_s = 0, 0.0, 0.0, 0.25
-    ac.frame = LocalFrame(GeodeticOrigin())
-    return ac
+def test_rates_beyond_their_limits_raise_aircraft_diverged():
+    ac = JSBSimAircraft("host_uav", limits=DivergenceLimits(max_pitch_yaw_rate_rad_s=0.05))
+    ac.reset(AircraftInit("host_uav", (0.0, 0.0, -500.0), 0.0, 0.0, 20.0))
+    for _ in range(10):
+        ac.advance(0.1)  # 0.04 rad/s is inside the limit
+    ac.command_rates(0.0, 0.04)
+    for _ in range(30):
+        ac.advance(0.1)
+    ac.command_rates(0.0, 0.2)
+    with pytest.raises(AircraftDiverged, match="body rates beyond limits") as info:
+        for _ in range(30):
+            ac.advance(0.1)
+    assert 4.0 < info.value.t_s < 5.0  # within the 10 Hz checks after the step at 4.0 s (settling < 0.3 s)
 
 
-def _outcome(check, sample):
-    try:
-        check(sample)
-    except AircraftDiverged as exc:
-        return type(exc), str(exc), exc.t_s
-    return None
+def test_state_is_the_jsbsim_state_in_the_local_frame():
+    ac = JSBSimAircraft("host_uav")
+    ac.reset(AircraftInit("host_uav", (100.0, -40.0, -500.0), 0.3, 0.0, 20.0))
+    ac.command_rates(0.05, -0.1)  # a manoeuvre: every value moves
+    for _ in range(25):
+        st = ac.advance(0.1)
 
+    def si(prop) -> float:
+        return ac.fdm.get_property_value(prop.name) * prop.to_si
 
-@pytest.mark.parametrize(
-    "limits",
-    [
-        DivergenceLimits(),
-        DivergenceLimits(stall_hold_s=0.0),
-        DivergenceLimits(min_agl_m=math.nan, alpha_stall_rad=0.05),
-    ],
-)
-def test_fast_divergence_check_equals_the_full_check(limits):
-    rng = np.random.default_rng(5)
-    a, b = _bare_aircraft(limits), _bare_aircraft(limits)
-    raised = stalled = 0
-    for _ in range(6000):
-        sample = [float(x) for x in rng.normal(0.0, 1.0, 20)]
-        sample[13] = float(rng.normal(0.0, 2.5))  # p, q, r near their limits
-        sample[14], sample[15] = (float(x) for x in rng.normal(0.0, 1.5, 2))
-        sample[17] = float(rng.normal(0.2, 0.15))  # alpha near stall
-        sample[19] = float(rng.uniform(0.0, 200.0))  # AGL
-        if rng.random() < 0.02:
-            sample[rng.integers(20)] = _SPECIALS[rng.integers(3)]
-        a._steps = b._steps = a._steps + int(rng.choice([12, 6, 1]))
-        want, got = _outcome(a._check, sample), _outcome(b._check_sample, sample)
-        assert want == got
-        assert (a._stall_s.hex(), a._last_check_s.hex()) == (b._stall_s.hex(), b._last_check_s.hex())
-        raised += want is not None
-        stalled += a._stall_s > 0.0
-        if want is not None:  # a diverged flight ends: start a fresh one
-            a._stall_s = b._stall_s = 0.0
-    assert raised > 100 and (stalled > 100 or limits.stall_hold_s == 0.0)  # both branches ran
-
-
-def _state_reference(ac: JSBSimAircraft, sample: list[float]) -> AircraftState:
-    """``_state_from`` before step 14: the frame's own conversion and the dataclass constructor."""
-    t, ex, ey, ez = sample[:4]
-    n, e, d = ac.frame.ned_tuple_from_ecef(ex, ey, ez)
-    return AircraftState(
-        t_s=t - ac._t0_s,
-        position_ned_m=np.array((n, e, d)),
-        velocity_ned_m_s=np.array(sample[4:7]),
-        velocity_body_m_s=np.array(sample[7:10]),
-        roll_rad=sample[10],
-        pitch_rad=sample[11],
-        yaw_rad=sample[12],
-        body_rates_rad_s=np.array(sample[13:16]),
-        airspeed_m_s=sample[16],
-        alpha_rad=sample[17],
-        beta_rad=sample[18],
-    )
-
-
-def test_lean_state_equals_the_constructed_state():
-    rng = np.random.default_rng(8)
-    ac = _bare_aircraft(DivergenceLimits())
-    x0, y0, z0 = ac.frame._x0, ac.frame._y0, ac.frame._z0
-    for _ in range(3000):
-        sample = [float(x) for x in rng.normal(0.0, 30.0, 20)]
-        sample[0] = float(rng.uniform(0.0, 100.0))
-        sample[1:4] = (float(c) for c in np.array([x0, y0, z0]) + rng.normal(0.0, 5000.0, 3))
-        got, want = ac._state_from(sample), _state_reference(ac, sample)
-        assert type(got) is AircraftState and got.__dict__.keys() == want.__dict__.keys()
-        assert all(_same(want.__dict__[k], got.__dict__[k]) for k in want.__dict__)
-        assert got.position_ned_m.flags.writeable and got.position_ned_m.shape == (3,)
+    ecef = np.array([si(P.ECEF_X), si(P.ECEF_Y), si(P.ECEF_Z)])
+    assert type(st) is AircraftState and st.t_s == pytest.approx(2.5, abs=1e-12)
+    np.testing.assert_allclose(st.position_ned_m, ac.frame.ned_from_ecef(ecef), rtol=0, atol=1e-6)
+    for got, props in (
+        (st.velocity_ned_m_s, (P.V_NORTH, P.V_EAST, P.V_DOWN)),
+        (st.velocity_body_m_s, (P.U_BODY, P.V_BODY, P.W_BODY)),
+        (st.body_rates_rad_s, (P.P_RATE, P.Q_RATE, P.R_RATE)),
+        ((st.roll_rad, st.pitch_rad, st.yaw_rad), (P.PHI, P.THETA, P.PSI)),
+        ((st.airspeed_m_s, st.alpha_rad, st.beta_rad), (P.AIRSPEED, P.ALPHA, P.BETA)),
+    ):
+        assert [float(x).hex() for x in got] == [si(p).hex() for p in props]
+    assert st.position_ned_m.flags.writeable and st.position_ned_m.shape == (3,)
+    again = ac.state()  # nothing flown since: the same sample
+    assert all(_same(st.__dict__[k], again.__dict__[k]) for k in st.__dict__)
 
 
 def test_own_state_copies_every_field_of_own_state():
@@ -214,8 +178,8 @@ def test_cylinder_check_looking_at_the_samples_first_gives_the_same_answer():
     assert 200 < inside < 1300  # both answers occur
 
 
-def test_true_bearing_equals_rows_then_rotate():
-    from saa_core.conventions import bearing_from_body_xyz, body_from_ned_rows, rotate
+def test_true_bearing_is_the_bearing_of_the_target_rotated_into_body_axes():
+    from saa_core.conventions import bearing_from_body, rotation_body_from_ned
     from study.encounter.engine import true_bearing
 
     rng = np.random.default_rng(13)
@@ -234,20 +198,8 @@ def test_true_bearing_equals_rows_then_rotate():
             0.0,
         )
         target = hs.position_ned_m + rng.normal(0.0, 800.0, 3)
-        n, e, d = (float(a) - float(b) for a, b in zip(target, hs.position_ned_m, strict=True))
-        want = bearing_from_body_xyz(*rotate(body_from_ned_rows(hs.roll_rad, hs.pitch_rad, hs.yaw_rad), n, e, d))
-        got = true_bearing(hs, target)
-        assert [x.hex() for x in got] == [x.hex() for x in want]
-
-
-def test_controls_are_the_surface_reads_under_their_log_names():
-    from study.world.flight.aircraft import _SURFACE_NAMES
-
-    ac = object.__new__(JSBSimAircraft)
-    values = [0.1, -0.2, 0.03, 0.7]
-    ac._read_surfaces = lambda: list(values)
-    assert ac.controls() == dict(zip(_SURFACE_NAMES, values, strict=True))
-    assert list(ac.controls()) == list(_SURFACE_NAMES)
+        p_b = rotation_body_from_ned(hs.roll_rad, hs.pitch_rad, hs.yaw_rad) @ (target - hs.position_ned_m)
+        assert true_bearing(hs, target) == pytest.approx(bearing_from_body(p_b), abs=1e-12)
 
 
 class _Counting:

@@ -218,17 +218,32 @@ def test_clock_is_the_exact_sum_of_the_frames_flown(host):
 
 # --- the per-sample reads (property nodes bound once) against JSBSim's by-name reads ---
 def test_bound_property_reads_equal_jsbsim_by_name_reads_bit_for_bit(host):
-    from study.world.flight.aircraft import _SAMPLE_PROPS, _SURFACE_NAMES
-
     host.reset(host_init())
     host.command_rates(0.05, -0.1)  # a manoeuvre: every sampled value and surface moves
     fly(host, 2.0)
-    sample = host._read_sample()
-    by_name = [host.fdm.get_property_value(p.name) * p.to_si for p in _SAMPLE_PROPS]
-    assert [x.hex() for x in sample] == [x.hex() for x in by_name]
+    sample = host.io.reader(P.Sample)()
+    assert type(sample) is P.Sample and sample._fields == tuple(P.SAMPLE)
+    for name, prop in P.SAMPLE.items():
+        assert getattr(sample, name).hex() == (host.fdm.get_property_value(prop.name) * prop.to_si).hex(), name
     controls = host.controls()
-    assert list(controls) == list(_SURFACE_NAMES)
-    assert [controls[n].hex() for n in _SURFACE_NAMES] == [P.read(host.fdm, p).hex() for p in P.SURFACES]
+    assert list(controls) == list(P.SURFACE_POSITIONS)
+    assert [controls[n].hex() for n in controls] == [P.read(host.fdm, p).hex() for p in P.SURFACE_POSITIONS.values()]
+
+
+def test_generated_sample_reader_shows_its_source_in_tracebacks():
+    import linecache
+    import traceback
+
+    def broken():
+        raise ZeroDivisionError("a failing JSBSim read")
+
+    getters = [lambda: 1.0] * (len(P.SAMPLE) - 1) + [broken]
+    read = P.make_reader(P.Sample, getters, [prop.to_si for prop in P.SAMPLE.values()])
+    with pytest.raises(ZeroDivisionError) as info:
+        read()
+    frame = traceback.extract_tb(info.value.__traceback__)[-2]  # the generated reader, below broken()
+    assert frame.filename.startswith("<generated reader of study.world.flight.properties.Sample")
+    assert frame.line == "g19() * k19,  # h_agl_m" == linecache.getline(frame.filename, frame.lineno).strip()
 
 
 def test_a_frame_flown_at_once_equals_the_same_steps_flown_in_halves():

@@ -5,8 +5,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
-from saa_core.conventions import body_from_ned_rows, rotate
+from saa_core.conventions import rotation_body_from_ned
 from saa_core.types import Bearing
 from study.world.flight.state import AircraftState
 from study.world.sensing.detector_model import ProfileDetector
@@ -32,28 +33,31 @@ def _state(rng: np.random.Generator) -> AircraftState:
 
 
 def _pixel_reference(sensor: CameraSensor, host: AircraftState, target: np.ndarray):
-    """The imaged pixel as computed before step 13 (rows, then rotate), pinhole lens."""
-    n_i, e_i, d_i = (float(x) for x in target)
-    n_h, e_h, d_h = (float(x) for x in host.position_ned_m)
-    x, y, z = rotate(body_from_ned_rows(host.roll_rad, host.pitch_rad, host.yaw_rad), n_i - n_h, e_i - e_h, d_i - d_h)
-    range_m = math.sqrt(x * x + y * y + z * z)
-    if x <= 0.0:
+    """The imaged pixel from the rotation matrix and the camera matrix ``K`` (numpy), pinhole lens."""
+    p_b = rotation_body_from_ned(host.roll_rad, host.pitch_rad, host.yaw_rad) @ (target - host.position_ned_m)
+    range_m = float(np.linalg.norm(p_b))
+    if p_b[0] <= 0.0:
         return None, range_m
-    cam = sensor.lens.camera
-    u, v = cam.cx_px + cam.fx_px * y / x, cam.cy_px + cam.fy_px * z / x
+    uvw = sensor.lens.camera.camera_matrix() @ p_b[[1, 2, 0]]
+    u, v = (float(c) for c in uvw[:2] / uvw[2])
     return ((u, v) if 0.0 <= u <= sensor.params.width_px and 0.0 <= v <= sensor.params.height_px else None), range_m
 
 
-def test_imaged_pixel_is_bit_identical_to_rows_then_rotate():
+def test_imaged_pixel_is_the_camera_matrix_projection_of_the_rotated_target():
     rng = np.random.default_rng(3)
     sensor = CameraSensor(SensorParams(), np.random.default_rng(0))
     seen = 0
     for _ in range(3000):
         host = _state(rng)
         target = host.position_ned_m + rng.normal(0.0, 500.0, 3)
-        got, want = sensor.imaged_pixel(host, target), _pixel_reference(sensor, host, target)
-        assert got == want
-        seen += got[0] is not None
+        (got, got_range), (want, want_range) = sensor.imaged_pixel(host, target), _pixel_reference(sensor, host, target)
+        assert got_range == pytest.approx(want_range, rel=1e-12)
+        if want is None or got is None:  # a pixel within 1e-9 px of the image edge may fall either side
+            edge = got or want
+            assert edge is None or min(edge[0], edge[1], 1920.0 - edge[0], 1080.0 - edge[1]) < 1e-6
+        else:
+            assert got == pytest.approx(want, abs=1e-8)
+        seen += got is not None
     assert seen > 100  # the in-view branch ran too
 
 
@@ -72,7 +76,8 @@ def test_size_noise_blocks_are_the_single_draws():
     rng = np.random.default_rng(11)
     sensor = CameraSensor(SensorParams(), rng)
     reference = np.random.default_rng(np.random.default_rng(11).bit_generator.seed_seq.spawn(1)[0])  # the same child
-    # 1300 draws cross two block boundaries
+    # 1300 draws cross two block boundaries. The private draw, because a frame uses one draw whether or not a size
+    # is reported: through frames the stream could only be seen where sizes are resolved.
     assert [sensor._size_draw() for _ in range(1300)] == [float(reference.standard_normal()) for _ in range(1300)]
 
 

@@ -16,10 +16,12 @@ seed), the avoidance logic (``saa_core.logic``), roll de-rotation of the SAA's i
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import enum
 import itertools
 import math
+import operator
 import time
 from dataclasses import dataclass, field
 
@@ -28,7 +30,7 @@ import numpy as np
 from saa_core.camera import PinholeCamera
 from saa_core.conventions import bearing_from_body_xyz
 from study.encounter.intruder import Behaviour, IntruderGuidance, air_mass_state
-from study.encounter.log import EncounterLog
+from study.encounter.log import EncounterLog, signals
 from study.encounter.metrics import Metrics, compute_metrics
 from study.encounter.scenario import Scenario, check_flyable
 from study.errors import AircraftDiverged
@@ -320,23 +322,10 @@ class _Flight:
 
 
 _NAN = math.nan
-# Every logged signal: (shape of one frame's value, dtype, the value of a frame that logged none).
-_SIGNALS: dict[str, tuple[tuple[int, ...], type, object]] = {
-    "t_s": ((), float, _NAN), "host_position_ned_m": ((3,), float, _NAN),
-    "intruder_position_ned_m": ((3,), float, _NAN), "host_euler_rad": ((3,), float, _NAN),
-    "host_rates_rad_s": ((3,), float, _NAN), "host_airspeed_m_s": ((), float, _NAN),
-    "host_alpha_rad": ((), float, _NAN), "host_beta_rad": ((), float, _NAN),
-    "intruder_euler_rad": ((3,), float, _NAN), "true_bearing_rad": ((2,), float, _NAN),
-    "detection_px": ((2,), float, _NAN), "detection_false": ((), bool, False), "saa_active": ((), bool, False),
-    "command_rad_s": ((2,), float, _NAN), "saa_command_rad_s": ((2,), float, 0.0),
-    "envelope_centre_rad": ((2,), float, _NAN), "envelope_q_dot_rad_s": ((2,), float, _NAN),
-    "envelope_radius_rad": ((), float, _NAN), "envelope_a_rad": ((), float, _NAN),
-    "envelope_b_rad": ((), float, _NAN), "envelope_ellipse": ((), bool, False),
-    "forward_in_envelope": ((), bool, False), "nearest_point_rad": ((2,), float, _NAN),
-    "de_dt_hat_rad_s": ((2,), float, _NAN), "saa_bearing_rad": ((2,), float, _NAN),
-    "oracle_range_m": ((), float, _NAN), "intruder_command_rad_s": ((2,), float, _NAN),
-    "saa_after_loss": ((), bool, False),
-}  # fmt: skip
+_SIGNALS = signals()  # every per-frame signal of the log: shape, dtype, the value of a frame that logged none
+_METRIC_SIGNALS = tuple(name for name, signal in _SIGNALS.items() if signal.metrics)
+# the metrics-only recorder's bound appends, by signal name
+_MetricAppends = collections.namedtuple("_MetricAppends", _METRIC_SIGNALS)
 _NAN2 = (_NAN, _NAN)
 
 
@@ -364,69 +353,43 @@ def column(rows: list, shape: tuple[int, ...], dtype: type) -> np.ndarray:
 
 class _MetricsRecorder:
     """One row per frame appended to plain lists (cheaper than writing rows of preallocated arrays), turned into
-    arrays at the end (an encounter may stop early). This one logs only what the metrics read (a Monte Carlo run);
-    the other signals come out NaN / False / zero, the values of a frame that logs nothing."""
+    arrays at the end (an encounter may stop early). This one logs only what the metrics read (the log's signals
+    marked ``metrics``; a Monte Carlo run); the other signals come out NaN / False / zero, the values of a frame that
+    logs nothing."""
 
-    SIGNALS = (
-        "t_s",
-        "host_position_ned_m",
-        "intruder_position_ned_m",
-        "host_euler_rad",
-        "host_rates_rad_s",
-        "host_airspeed_m_s",
-        "host_beta_rad",
-        "detection_px",
-        "detection_false",
-        "command_rad_s",
-        "saa_active",
-        "saa_after_loss",
-    )
+    SIGNALS = _METRIC_SIGNALS
 
     def __init__(self, n: int):
         self.n = 0
         self.rows: dict[str, list] = {name: [] for name in self.SIGNALS}
         self.mode: list[str] = []
         self.surfaces: dict[str, list[float]] = {}
-        # the bound appends of the metrics' signals, in _MetricsRecorder.SIGNALS's order (add unpacks them)
-        self._appends = tuple(self.rows[name].append for name in _MetricsRecorder.SIGNALS)
+        self._append = _MetricAppends(**{name: self.rows[name].append for name in _METRIC_SIGNALS})
 
     def add(self, k, t, hs, ist, det, cmd, flown, host) -> None:
         """The signals ``compute_metrics`` reads (and the mode sequence)."""
-        (
-            t_s,
-            host_position,
-            intruder_position,
-            host_euler,
-            host_rates,
-            host_airspeed,
-            host_beta,
-            detection_px,
-            detection_false,
-            command,
-            saa_active,
-            saa_after_loss,
-        ) = self._appends
-        t_s(t)
-        host_position(hs.position_ned_m)
-        intruder_position(ist.position_ned_m)
-        host_euler((hs.roll_rad, hs.pitch_rad, hs.yaw_rad))
-        host_rates(hs.body_rates_rad_s)
-        host_airspeed(hs.airspeed_m_s)
-        host_beta(hs.beta_rad)
+        a = self._append
+        a.t_s(t)
+        a.host_position_ned_m(hs.position_ned_m)
+        a.intruder_position_ned_m(ist.position_ned_m)
+        a.host_euler_rad((hs.roll_rad, hs.pitch_rad, hs.yaw_rad))
+        a.host_rates_rad_s(hs.body_rates_rad_s)
+        a.host_airspeed_m_s(hs.airspeed_m_s)
+        a.host_beta_rad(hs.beta_rad)
         if det is not None:  # first_detection_s
-            detection_px((det.u_px, det.v_px))
-            detection_false(det.is_false_alarm)
+            a.detection_px((det.u_px, det.v_px))
+            a.detection_false(det.is_false_alarm)
         else:
-            detection_px(_NAN2)
-            detection_false(False)
-        command(flown)
+            a.detection_px(_NAN2)
+            a.detection_false(False)
+        a.command_rad_s(flown)
         if cmd is not None:
-            saa_active(cmd.active)
-            saa_after_loss(cmd.returning_after_loss)
+            a.saa_active(cmd.active)
+            a.saa_after_loss(cmd.returning_after_loss)
             self.mode.append(cmd.mode.name)
         else:
-            saa_active(False)
-            saa_after_loss(False)
+            a.saa_active(False)
+            a.saa_after_loss(False)
             self.mode.append("OFF")
         self.n = k + 1
 
@@ -437,9 +400,12 @@ class _MetricsRecorder:
         n = self.n
         route = path.path.points_ned_m.copy() if isinstance(path, RouteFollower) else None
         arrays = {}
-        for name, (shape, dtype, fill) in _SIGNALS.items():
+        for name, signal in _SIGNALS.items():
             rows = self.rows.get(name)
-            arrays[name] = np.full((n, *shape), fill, dtype=dtype) if rows is None else column(rows[:n], shape, dtype)
+            if rows is None:
+                arrays[name] = np.full((n, *signal.shape), signal.fill, dtype=signal.dtype)
+            else:
+                arrays[name] = column(rows[:n], signal.shape, signal.dtype)
         return EncounterLog(
             **arrays,
             mode=self.mode[:n],
@@ -463,16 +429,8 @@ class _Recorder(_MetricsRecorder):
         r["intruder_euler_rad"].append((ist.roll_rad, ist.pitch_rad, ist.yaw_rad))
         r["true_bearing_rad"].append(true_bearing(hs, ist.position_ned_m))
         if cmd is not None:
-            r["saa_command_rad_s"].append((cmd.pitch_rate_rad_s, cmd.yaw_rate_rad_s))
-            r["envelope_centre_rad"].append(cmd.q)
-            r["envelope_q_dot_rad_s"].append(cmd.q_dot)
-            r["envelope_radius_rad"].append(cmd.radius_rad)
-            r["envelope_a_rad"].append(cmd.a_rad)
-            r["envelope_b_rad"].append(cmd.b_rad)
-            r["envelope_ellipse"].append(cmd.ellipse_active)
-            r["forward_in_envelope"].append(cmd.forward_in_envelope)
-            r["nearest_point_rad"].append(cmd.q_n)
-            r["de_dt_hat_rad_s"].append(cmd.de_dt_hat)
+            for name, value_of in _FROM_COMMAND.items():
+                r[name].append(value_of(cmd))
         else:
             for name, value in _NO_COMMAND.items():
                 r[name].append(value)
@@ -490,19 +448,17 @@ class _Recorder(_MetricsRecorder):
         r["intruder_command_rad_s"].append(_NAN2 if intruder_cmd is None else intruder_cmd)
 
 
-# the command signals of a frame without a supervisor command, and their values there
-_NO_COMMAND = {
-    name: _SIGNALS[name][2] if not _SIGNALS[name][0] else (_SIGNALS[name][2],) * _SIGNALS[name][0][0]
-    for name in (
-        "saa_command_rad_s",
-        "envelope_centre_rad",
-        "envelope_q_dot_rad_s",
-        "envelope_radius_rad",
-        "envelope_a_rad",
-        "envelope_b_rad",
-        "envelope_ellipse",
-        "forward_in_envelope",
-        "nearest_point_rad",
-        "de_dt_hat_rad_s",
-    )
+# the full log's signals taken from the supervisor's command, and their values in a frame without one
+_FROM_COMMAND = {
+    "saa_command_rad_s": lambda cmd: (cmd.pitch_rate_rad_s, cmd.yaw_rate_rad_s),
+    "envelope_centre_rad": operator.attrgetter("q"),
+    "envelope_q_dot_rad_s": operator.attrgetter("q_dot"),
+    "envelope_radius_rad": operator.attrgetter("radius_rad"),
+    "envelope_a_rad": operator.attrgetter("a_rad"),
+    "envelope_b_rad": operator.attrgetter("b_rad"),
+    "envelope_ellipse": operator.attrgetter("ellipse_active"),
+    "forward_in_envelope": operator.attrgetter("forward_in_envelope"),
+    "nearest_point_rad": operator.attrgetter("q_n"),
+    "de_dt_hat_rad_s": operator.attrgetter("de_dt_hat"),
 }
+_NO_COMMAND = {name: _SIGNALS[name].empty_row() for name in _FROM_COMMAND}

@@ -44,14 +44,6 @@ from study.world.flight.vehicle import AircraftInit
 BUNDLED_MODELS = JSBSIM_MODELS  # the only things taken from JSBSim's package
 HOLD_RATE_HZ = 10.0  # outer-loop (line hold) rate, the SAA command rate
 
-_STATE_PROPS = (
-    P.SIM_TIME, P.ECEF_X, P.ECEF_Y, P.ECEF_Z, P.V_NORTH, P.V_EAST, P.V_DOWN, P.U_BODY, P.V_BODY, P.W_BODY,
-    P.PHI, P.THETA, P.PSI, P.P_RATE, P.Q_RATE, P.R_RATE, P.AIRSPEED, P.ALPHA, P.BETA,
-)  # fmt: skip
-_SAMPLE_PROPS = (*_STATE_PROPS, P.H_AGL)  # one read per 10 Hz sample serves the state and the divergence check
-_SURFACE_NAMES = ("elevator_rad", "aileron_rad", "rudder_rad", "throttle_norm")  # the log's names of P.SURFACES
-
-
 # JSBSim's MIL-F-8785C Dryden turbulence (atmosphere/turb-type 3, "Milspec") per level: the wind speed at 20 ft
 # (low-altitude intensity, sigma_w = 0.1 W20 below 1000 ft: MIL-F-8785C 15 kt light, 30 kt moderate) and the
 # probability-of-exceedance index of the high-altitude table (3 = 1e-2 light, 4 = 1e-3 moderate); between 1000 and
@@ -195,20 +187,24 @@ class JSBSimAircraft:
         self.io = P.PropertyIO(self.fdm, groups)
         self.autopilot = RateAutopilot(self.io) if has_autopilot else None
         self.guidance = LineGuidance(self.io, self.frame) if has_guidance else None
-        self._read_sample = self.io.reader(_SAMPLE_PROPS)
-        self._read_surfaces = self.io.reader(P.SURFACES)
+        self._read_sample = self.io.reader(P.Sample)  # one read per 10 Hz check: the state and the check
+        self._read_surfaces = self.io.reader(P.SurfacePositions)
         self.reset_time_s = math.nan
         self.trim: TrimPoint | None = None
-        self._hold: LineHold | None = None
-        self._t0_s = 0.0
-        self._clock_reset()
         self._increments: dict[float, tuple] = {}  # per frame duration: _increment's answer
+        self._check_steps = max(1, round(self.rate_hz / 10.0))  # divergence check at 10 Hz
+        self._hold_steps = max(1, round(self.rate_hz / HOLD_RATE_HZ))  # line hold update at 10 Hz
+        self._restart(t0_s=0.0)
+
+    def _restart(self, t0_s: float) -> None:
+        """The flight's own state, as at a reset whose JSBSim sim time is ``t0_s``."""
+        self._hold: LineHold | None = None
+        self._t0_s = t0_s
+        self._clock_reset()
         self._stall_s = 0.0
         self._steps = 0  # JSBSim steps since the last reset
         self._end_state, self._end_steps = None, -1  # the state advance returned last, after that many steps
         self._last_check_s = 0.0
-        self._check_steps = max(1, round(self.rate_hz / 10.0))  # divergence check at 10 Hz
-        self._hold_steps = max(1, round(self.rate_hz / HOLD_RATE_HZ))  # line hold update at 10 Hz
 
     # --- set-up ---
     def reset(
@@ -232,10 +228,27 @@ class JSBSimAircraft:
         if turbulence not in TURBULENCE_LEVELS:
             raise ValueError(f"turbulence {turbulence!r} not one of {', '.join(TURBULENCE_LEVELS)}")
         t0 = time.perf_counter()
-        fdm = self.fdm
-        lat, lon, h = self.frame.geodetic_from_ned(init.position_ned_m)
         if self.autopilot:
             self.autopilot.disable()
+        self._place(init)
+        self.trim = self._trim(init)
+        if any(w != 0.0 for w in wind_ned_m_s):
+            self._add_wind(wind_ned_m_s)
+        if turbulence != "none":
+            self._add_turbulence(turbulence, turbulence_seed)
+        if self.autopilot:
+            self.autopilot.engage(
+                turn_mode=turn_mode, airspeed_hold=airspeed_hold, airspeed_m_s=init.airspeed_m_s, trim=self.trim
+            )
+        if self.guidance is not None:
+            self.guidance.set_enabled(False, force=True)
+        self._restart(t0_s=self.io.read(P.SIM_TIME))
+        self.reset_time_s = time.perf_counter() - t0
+        return self.state()
+
+    def _place(self, init: AircraftInit) -> None:
+        """The initial condition of ``init``: controls and trims zero, wings level, no sideslip or rotation."""
+        lat, lon, h = self.frame.geodetic_from_ned(init.position_ned_m)
         for prop in (P.ELEVATOR_CMD, P.AILERON_CMD, P.RUDDER_CMD, P.PITCH_TRIM_CMD, P.ROLL_TRIM_CMD, P.YAW_TRIM_CMD):
             self.io.write(prop, 0.0)
         self.io.write(P.IC_TERRAIN, self.frame.origin.terrain_height_m)
@@ -247,52 +260,37 @@ class JSBSimAircraft:
         self.io.write(P.IC_VT, init.airspeed_m_s)
         for prop in (P.IC_PHI, P.IC_BETA, P.IC_P, P.IC_Q, P.IC_R):
             self.io.write(prop, 0.0)
+
+    def _trim(self, init: AircraftInit) -> TrimPoint:
+        """Run the initial condition, start the engines and trim (``AircraftDiverged`` if JSBSim's trim fails)."""
         with quiet_c_output() as log:
-            fdm.run_ic()
+            self.fdm.run_ic()
             self.io.write(P.ENGINES_RUNNING, -1)
             try:
-                fdm.do_trim(1)  # full trim: all six accelerations to zero at the IC's flight-path angle
+                self.fdm.do_trim(1)  # full trim: all six accelerations to zero at the IC's flight-path angle
                 trimmed = True
             except RuntimeError:
                 trimmed = False
         if not trimmed:
             raise AircraftDiverged(self.name, 0.0, f"trim failed at {init}:\n{''.join(log)}")
-        self.trim = TrimPoint(
-            alpha_rad=self.io.read(P.ALPHA),
-            pitch_rad=self.io.read(P.THETA),
-            throttle_norm=self.io.read(P.THROTTLE_CMD),
-            pitch_trim_norm=self.io.read(P.PITCH_TRIM_CMD),
-            elevator_norm=self.io.read(P.ELEVATOR_CMD),
-            aileron_norm=self.io.read(P.AILERON_CMD),
-            rudder_norm=self.io.read(P.RUDDER_CMD),
-            airspeed_m_s=self.io.read(P.AIRSPEED),
+        read = self.io.read
+        return TrimPoint(
+            alpha_rad=read(P.ALPHA),
+            pitch_rad=read(P.THETA),
+            throttle_norm=read(P.THROTTLE_CMD),
+            pitch_trim_norm=read(P.PITCH_TRIM_CMD),
+            elevator_norm=read(P.ELEVATOR_CMD),
+            aileron_norm=read(P.AILERON_CMD),
+            rudder_norm=read(P.RUDDER_CMD),
+            airspeed_m_s=read(P.AIRSPEED),
         )
-        if any(w != 0.0 for w in wind_ned_m_s):
-            self._add_wind(wind_ned_m_s)
-        if turbulence != "none":
-            w20_m_s, severity = TURBULENCE_LEVELS[turbulence]
-            self.io.write(P.TURB_SEED, float(turbulence_seed))
-            self.io.write(P.TURB_TYPE, float(TURB_TYPE_MILSPEC))
-            self.io.write(P.TURB_W20, w20_m_s)
-            self.io.write(P.TURB_SEVERITY, float(severity))
-        if self.autopilot:
-            self.autopilot.engage(
-                turn_mode=turn_mode,
-                airspeed_hold=airspeed_hold,
-                airspeed_m_s=init.airspeed_m_s,
-                trim=self.trim,
-            )
-        self._hold = None
-        if self.guidance is not None:
-            self.guidance.set_enabled(False, force=True)
-        self._stall_s = 0.0
-        self._steps = 0
-        self._end_state, self._end_steps = None, -1
-        self._last_check_s = 0.0
-        self._t0_s = self.io.read(P.SIM_TIME)
-        self._clock_reset()
-        self.reset_time_s = time.perf_counter() - t0
-        return self.state()
+
+    def _add_turbulence(self, level: str, seed: int) -> None:
+        w20_m_s, severity = TURBULENCE_LEVELS[level]
+        self.io.write(P.TURB_SEED, float(seed))
+        self.io.write(P.TURB_TYPE, float(TURB_TYPE_MILSPEC))
+        self.io.write(P.TURB_W20, w20_m_s)
+        self.io.write(P.TURB_SEVERITY, float(severity))
 
     def _add_wind(self, wind_ned_m_s: tuple[float, float, float]) -> None:
         """After a calm-air trim: same attitude and air-relative velocity, ground velocity + wind, wind on."""
@@ -365,10 +363,9 @@ class JSBSimAircraft:
         self._hold = hold
 
     def controls(self) -> dict[str, float]:
-        """Surface positions (rad) and throttle (norm), for the encounter log (the keys of ``_SURFACE_NAMES``, in
-        its order; written out: every frame of a full log)."""
-        elevator, aileron, rudder, throttle = self._read_surfaces()
-        return {"elevator_rad": elevator, "aileron_rad": aileron, "rudder_rad": rudder, "throttle_norm": throttle}
+        """Surface positions (rad) and throttle (norm) under their log names (``P.SURFACE_POSITIONS``, in its order;
+        every frame of a full log)."""
+        return self._read_surfaces()._asdict()
 
     def set_turn_mode(self, mode: TurnMode) -> None:
         self._require_autopilot().set_turn_mode(mode)
@@ -414,21 +411,10 @@ class JSBSimAircraft:
         inc = self._increments.get(duration_s)
         if inc is None:
             inc = self._increments[duration_s] = self._increment(duration_s)
-        n_steps = inc[0]
+        n_steps, check_steps, hold_steps = inc[0], self._check_steps, self._hold_steps
         run = self.fdm.run
-        if self._hold is None and n_steps == self._check_steps and self._steps % n_steps == 0:
-            # an encounter's frame without a Python line hold: one check period, one sample at its end (what the
-            # general loop below does in this case, without its bookkeeping)
-            for _ in range(n_steps):
-                run()
-            self._steps += n_steps
-            sample = self._read_sample()
-            self._check_sample(sample)
-            done = n_steps
-        else:
-            sample = None  # the latest 10 Hz sample, if taken after the last step
-            done = 0
-        hold_steps = self._hold_steps
+        sample = None  # the latest 10 Hz sample, if taken after the last step
+        done = 0
         while done < n_steps:
             if self._hold is not None and self._steps % hold_steps == 0:
                 if sample is None and self._end_steps == self._steps:  # nothing flown since the last frame's end
@@ -436,7 +422,7 @@ class JSBSimAircraft:
                 else:
                     self._hold.update(self._state_from(sample or self._read_sample()))
             # stop at the next check (and line-hold update), both on whole multiples of their period
-            chunk = min(self._check_steps - self._steps % self._check_steps, n_steps - done)
+            chunk = min(check_steps - self._steps % check_steps, n_steps - done)
             if self._hold is not None:
                 chunk = min(chunk, hold_steps - self._steps % hold_steps)
             for _ in range(chunk):
@@ -444,9 +430,9 @@ class JSBSimAircraft:
             done += chunk
             self._steps += chunk
             sample = None
-            if self._steps % self._check_steps == 0 or done == n_steps:
+            if self._steps % check_steps == 0 or done == n_steps:
                 sample = self._read_sample()
-                self._check_sample(sample)
+                self._check(sample)
         if inc is self._run:
             self._run_n += 1
         else:  # the frame duration changed: the run so far goes into the base (kept an int 0 until then)
@@ -459,42 +445,32 @@ class JSBSimAircraft:
     def state(self) -> AircraftState:
         return self._state_from(self._read_sample())
 
-    def _state_from(self, sample: list[float]) -> AircraftState:
-        # LocalFrame.ned_tuple_from_ecef inlined (the same operations in the same order), the sample indexed
-        # directly: the per-frame path, twice a frame
-        frame = self.frame
-        dx, dy, dz = sample[1] - frame._x0, sample[2] - frame._y0, sample[3] - frame._z0
-        (a, b, c), (d, e, f), (g, h, i) = frame._rows
+    def _state_from(self, s: P.Sample) -> AircraftState:
+        """The state of one sample: the position in the local frame, every vector a view of one array (cheaper than
+        four arrays; twice a frame), the record built by ``frozen_record``."""
+        n, e, d = self.frame.ned_tuple_from_ecef(s.ecef_x_m, s.ecef_y_m, s.ecef_z_m)
         vec = np.array(
             (
-                a * dx + b * dy + c * dz,
-                d * dx + e * dy + f * dz,
-                g * dx + h * dy + i * dz,
-                sample[4],
-                sample[5],
-                sample[6],
-                sample[7],
-                sample[8],
-                sample[9],
-                sample[13],
-                sample[14],
-                sample[15],
+                n, e, d,
+                s.v_north_m_s, s.v_east_m_s, s.v_down_m_s,
+                s.u_m_s, s.v_m_s, s.w_m_s,
+                s.p_rad_s, s.q_rad_s, s.r_rad_s,
             )
-        )  # one array, four views: cheaper than four arrays
+        )  # fmt: skip
         return frozen_record(
             AircraftState,
             {
-                "t_s": sample[0] - self._t0_s,
+                "t_s": s.sim_time_s - self._t0_s,
                 "position_ned_m": vec[0:3],
                 "velocity_ned_m_s": vec[3:6],
                 "velocity_body_m_s": vec[6:9],
-                "roll_rad": sample[10],
-                "pitch_rad": sample[11],
-                "yaw_rad": sample[12],
+                "roll_rad": s.roll_rad,
+                "pitch_rad": s.pitch_rad,
+                "yaw_rad": s.yaw_rad,
                 "body_rates_rad_s": vec[9:12],
-                "airspeed_m_s": sample[16],
-                "alpha_rad": sample[17],
-                "beta_rad": sample[18],
+                "airspeed_m_s": s.airspeed_m_s,
+                "alpha_rad": s.alpha_rad,
+                "beta_rad": s.beta_rad,
             },
         )
 
@@ -504,41 +480,30 @@ class JSBSimAircraft:
             raise SAAStudyError(f"model {self.model!r} has no rate autopilot; it can only hold a line (hold_line)")
         return self.autopilot
 
-    def _check_sample(self, sample: list[float]) -> None:
-        """``_check(sample)``, the common case settled here: every value finite, above the ground, rates within
-        their limits and alpha not beyond stall (the state ``_check`` leaves then: stall time 0). Any other sample
-        goes to ``_check``, which raises or counts the stall time."""
-        lim = self.limits
-        p, q, r, _, alpha, _, agl = sample[13:]
-        if (
-            math.isfinite(sum(sample))
-            and agl >= lim.min_agl_m
-            and abs(p) <= lim.max_roll_rate_rad_s
-            and abs(q) <= lim.max_pitch_yaw_rate_rad_s
-            and abs(r) <= lim.max_pitch_yaw_rate_rad_s
-            and abs(alpha) <= lim.alpha_stall_rad
-            and lim.stall_hold_s > 0.0
-        ):
-            self._last_check_s = self._steps / self.rate_hz
-            self._stall_s = 0.0
-            return
-        self._check(sample)
-
-    def _check(self, sample: list[float]) -> None:
-        """Raise ``AircraftDiverged`` for NaN, ground contact, sustained stall or runaway rates."""
+    def _check(self, s: P.Sample) -> None:
+        """Raise ``AircraftDiverged`` for NaN, ground contact, runaway rates or sustained stall; count stall time."""
         lim = self.limits
         t_s = self._steps / self.rate_hz
         dt_s = t_s - self._last_check_s
         self._last_check_s = t_s
-        p, q, r, _, alpha, _, agl = sample[13:]
-        if not math.isfinite(sum(sample)):  # a NaN or inf anywhere survives the sum
+        if not math.isfinite(sum(s)):  # a NaN or inf anywhere survives the sum
             raise AircraftDiverged(self.name, t_s, "NaN in the JSBSim state")
-        if agl < lim.min_agl_m:
-            raise AircraftDiverged(self.name, t_s, f"ground contact: {agl:.1f} m above ground < {lim.min_agl_m} m")
-        if abs(p) > lim.max_roll_rate_rad_s or max(abs(q), abs(r)) > lim.max_pitch_yaw_rate_rad_s:
+        if s.h_agl_m < lim.min_agl_m:
+            raise AircraftDiverged(
+                self.name, t_s, f"ground contact: {s.h_agl_m:.1f} m above ground < {lim.min_agl_m} m"
+            )
+        p, q, r = s.p_rad_s, s.q_rad_s, s.r_rad_s
+        if (
+            abs(p) > lim.max_roll_rate_rad_s
+            or abs(q) > lim.max_pitch_yaw_rate_rad_s
+            or abs(r) > lim.max_pitch_yaw_rate_rad_s
+        ):
             raise AircraftDiverged(self.name, t_s, f"body rates beyond limits: p q r = {p:.2f} {q:.2f} {r:.2f} rad/s")
-        self._stall_s = self._stall_s + dt_s if abs(alpha) > lim.alpha_stall_rad else 0.0
+        if abs(s.alpha_rad) > lim.alpha_stall_rad:
+            self._stall_s += dt_s
+        else:
+            self._stall_s = 0.0
         if self._stall_s >= lim.stall_hold_s:
             raise AircraftDiverged(
-                self.name, t_s, f"stall/spin: alpha {math.degrees(alpha):.1f} deg for {self._stall_s:.1f} s"
+                self.name, t_s, f"stall/spin: alpha {math.degrees(s.alpha_rad):.1f} deg for {self._stall_s:.1f} s"
             )

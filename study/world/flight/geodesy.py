@@ -61,16 +61,20 @@ class LocalFrame:
         self.origin = origin
         self._ecef0 = ecef_from_geodetic(origin.lat_rad, origin.lon_rad, origin.height_m)
         self._R_ne = rotation_ned_from_ecef(origin.lat_rad, origin.lon_rad)
-        self._x0, self._y0, self._z0 = (float(c) for c in self._ecef0)
-        self._rows = tuple(tuple(float(c) for c in row) for row in self._R_ne)
+        # the same as floats: the per-sample conversion and the in-JSBSim line guidance's frame
+        self.ecef0_xyz_m: tuple[float, float, float] = tuple(float(c) for c in self._ecef0)
+        self.ned_from_ecef_rows: tuple[tuple[float, float, float], ...] = tuple(
+            tuple(float(c) for c in row) for row in self._R_ne
+        )
 
     def ned_from_ecef(self, ecef_m: np.ndarray) -> np.ndarray:
         return self._R_ne @ (np.asarray(ecef_m, dtype=float) - self._ecef0)
 
     def ned_tuple_from_ecef(self, x_m: float, y_m: float, z_m: float) -> tuple[float, float, float]:
         """``ned_from_ecef`` in plain floats (the per-sample path; several times faster than numpy for 3-vectors)."""
-        dx, dy, dz = x_m - self._x0, y_m - self._y0, z_m - self._z0
-        (a, b, c), (d, e, f), (g, h, i) = self._rows
+        x0, y0, z0 = self.ecef0_xyz_m
+        dx, dy, dz = x_m - x0, y_m - y0, z_m - z0
+        (a, b, c), (d, e, f), (g, h, i) = self.ned_from_ecef_rows
         return a * dx + b * dy + c * dz, d * dx + e * dy + f * dz, g * dx + h * dy + i * dz
 
     def geodetic_from_ned(self, ned_m) -> tuple[float, float, float]:

@@ -25,9 +25,9 @@ class LineGuidance:
 
     def __init__(self, io: P.PropertyIO, frame: LocalFrame) -> None:
         self.io = io
-        for prop, value in zip(P.GUIDE_RNE, (c for row in frame._rows for c in row), strict=True):
+        for prop, value in zip(P.GUIDE_RNE, (c for row in frame.ned_from_ecef_rows for c in row), strict=True):
             io.write(prop, value)
-        for prop, value in zip(P.GUIDE_ECEF0, (frame._x0, frame._y0, frame._z0), strict=True):
+        for prop, value in zip(P.GUIDE_ECEF0, frame.ecef0_xyz_m, strict=True):
             io.write(prop, value)
         self.enabled = False
         self.follower: PathFollower | None = None

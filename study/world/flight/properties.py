@@ -7,6 +7,10 @@ property string, and ``verify`` checks on load that each property of a group exi
 
 from __future__ import annotations
 
+import collections
+import functools
+import itertools
+import linecache
 from dataclasses import dataclass
 
 from study.errors import PropertyCatalogError
@@ -110,7 +114,13 @@ ELEVATOR_POS = _r("fcs/elevator-pos-rad", "rad")
 AILERON_POS = _r("fcs/left-aileron-pos-rad", "rad")
 RUDDER_POS = _r("fcs/rudder-pos-rad", "rad")
 THROTTLE_POS = _r("fcs/throttle-pos-norm", "norm [0, 1]")
-SURFACES = (ELEVATOR_POS, AILERON_POS, RUDDER_POS, THROTTLE_POS)
+SURFACE_POSITIONS = {  # the log's name -> property (JSBSimAircraft.controls)
+    "elevator_rad": ELEVATOR_POS,
+    "aileron_rad": AILERON_POS,
+    "rudder_rad": RUDDER_POS,
+    "throttle_norm": THROTTLE_POS,
+}
+SURFACES = tuple(SURFACE_POSITIONS.values())
 
 # --- the rate autopilot of aircraft/host_uav/Systems/rate_autopilot.xml (custom properties, already SI) ---
 AP_ENABLED = _w("ap/enabled", "0 = off (outputs pass through, integrators reset), 1 = on")
@@ -150,6 +160,31 @@ GUIDANCE = (
     GUIDE_MIN_LOOKAHEAD, GUIDE_COURSE_GAIN, GUIDE_FLIGHT_PATH_GAIN, GUIDE_PITCH_LIMIT, GUIDE_YAW_LIMIT,
     GUIDE_PITCH_RATE, GUIDE_YAW_RATE,
 )  # fmt: skip
+
+# --- the state sample of study.world.flight.aircraft (field -> property, SI after the read): one read per 10 Hz
+# check serves the AircraftState and the divergence check ---
+SAMPLE = {
+    "sim_time_s": SIM_TIME,
+    "ecef_x_m": ECEF_X,
+    "ecef_y_m": ECEF_Y,
+    "ecef_z_m": ECEF_Z,
+    "v_north_m_s": V_NORTH,
+    "v_east_m_s": V_EAST,
+    "v_down_m_s": V_DOWN,
+    "u_m_s": U_BODY,
+    "v_m_s": V_BODY,
+    "w_m_s": W_BODY,
+    "roll_rad": PHI,
+    "pitch_rad": THETA,
+    "yaw_rad": PSI,
+    "p_rad_s": P_RATE,
+    "q_rad_s": Q_RATE,
+    "r_rad_s": R_RATE,
+    "airspeed_m_s": AIRSPEED,
+    "alpha_rad": ALPHA,
+    "beta_rad": BETA,
+    "h_agl_m": H_AGL,
+}
 
 # Groups verified on load: every model must have CORE; models flown by the rate autopilot also AUTOPILOT.
 CORE = (
@@ -209,20 +244,57 @@ class PropertyIO:
             raise PropertyCatalogError(f"{prop.name} is read-only in the catalog")
         self._nodes[prop].set_double_value(value_si / prop.to_si)
 
-    def reader(self, props: tuple[Prop, ...]):
-        """A function returning the SI values of ``props`` as a list (the hot path: one call per sample)."""
-        return make_reader([self._nodes[p].get_double_value for p in props], [p.to_si for p in props])
+    def reader(self, record: type):
+        """A function returning one ``record`` (a ``record_type``) of its properties' SI values (the hot path: one
+        call per sample)."""
+        props = tuple(record.properties.values())
+        return make_reader(record, [self._nodes[p].get_double_value for p in props], [p.to_si for p in props])
 
 
-def make_reader(getters, factors):
-    """``lambda: [get() * k for get, k in zip(getters, factors)]`` as one generated list display over closure
-    variables, without the factor where it is 1.0 (``x * 1.0`` is ``x``, NaN and -0.0 included): about half the
-    cost of the comprehension, which pays a loop and a tuple unpacking per property."""
+def record_type(name: str, fields: dict[str, Prop]) -> type:
+    """A ``NamedTuple`` class of one read of ``fields`` (field -> property), the map kept as its ``properties``."""
+    cls = collections.namedtuple(name, tuple(fields), module=__name__)
+    cls.properties = dict(fields)
+    return cls
+
+
+def make_reader(record: type, getters, factors):
+    """``lambda: record._make(get() * k for get, k in zip(getters, factors))`` (``record`` a ``NamedTuple`` class),
+    generated as one tuple display over closure variables, without the factor where it is 1.0 (``x * 1.0`` is
+    ``x``, NaN and -0.0 included): about half the cost of the comprehension, which pays a loop and a tuple unpacking
+    per property."""
     n = len(getters)
-    if len(factors) != n:
-        raise ValueError(f"{n} getters but {len(factors)} unit factors")
-    terms = ", ".join(f"g{i}()" if factors[i] == 1.0 else f"g{i}() * k{i}" for i in range(n))
-    params = ", ".join([f"g{i}" for i in range(n)] + [f"k{i}" for i in range(n)])
+    if len(factors) != n or len(record._fields) != n:
+        raise ValueError(f"{n} getters, {len(factors)} unit factors and {len(record._fields)} fields of {record}")
+    bind = _binder(record, tuple(float(k) == 1.0 for k in factors))
+    return bind(tuple.__new__, record, *getters, *(float(k) for k in factors))
+
+
+@functools.lru_cache(maxsize=64)
+def _binder(record: type, unit_factor: tuple[bool, ...]):
+    """The generated ``bind(new, record, g0.., k0..) -> read`` of one record type, compiled once; its source is
+    registered with ``linecache`` under its own file name, so tracebacks and pdb show it (as attrs does)."""
+    terms = "".join(
+        f"            g{i}(),  # {name}\n" if one else f"            g{i}() * k{i},  # {name}\n"
+        for i, (name, one) in enumerate(zip(record._fields, unit_factor, strict=True))
+    )
+    params = ", ".join([f"g{i}" for i in range(len(unit_factor))] + [f"k{i}" for i in range(len(unit_factor))])
+    source = (
+        f"def bind(new, record, {params}):\n"
+        f"    def read_{record.__name__}():\n"
+        f"        return new(record, (\n{terms}        ))\n"
+        f"\n"
+        f"    return read_{record.__name__}\n"
+    )
+    filename = f"<generated reader of {record.__module__}.{record.__qualname__} {next(_READER_IDS)}>"
+    linecache.cache[filename] = (len(source), None, source.splitlines(keepends=True), filename)
     namespace: dict = {}
-    exec(f"def bind({params}):\n    return lambda: [{terms}]\n", namespace)  # the names are our own
-    return namespace["bind"](*getters, *(float(k) for k in factors))
+    exec(compile(source, filename, "exec"), namespace)  # the names are our own
+    return namespace["bind"]
+
+
+_READER_IDS = itertools.count()
+
+
+Sample = record_type("Sample", SAMPLE)
+SurfacePositions = record_type("SurfacePositions", SURFACE_POSITIONS)

@@ -40,6 +40,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from saa_core.conventions import body_from_ned_rows, rotate
 from saa_core.types import Bearing, floats, frozen_record
 from study.world.flight.state import AircraftState
 from study.world.sensing.detector_model import ProfileDetector
@@ -123,21 +124,11 @@ def undistort_to_bearing(detection: PixelDetection, params: SensorParams) -> Bea
 
 
 def body_xyz(host: AircraftState, target_position_ned_m) -> tuple[float, float, float]:
-    """The target's position relative to the host in the host's body axes (m): ``saa_core.conventions.rotate(
-    body_from_ned_rows(roll, pitch, yaw), relative NED)`` with the rotation inlined (the same operations, in plain
-    floats: every frame of every encounter, for the camera and the full log's true bearing)."""
+    """The target's position relative to the host in the host's body axes (m), ``p_b = R_bn (p_target - p_host)``
+    in floats (every frame of every encounter, for the camera and the full log's true bearing)."""
     n_i, e_i, d_i = floats(target_position_ned_m)
     n_h, e_h, d_h = floats(host.position_ned_m)
-    n, e, d = n_i - n_h, e_i - e_h, d_i - d_h
-    roll, pitch, yaw = host.roll_rad, host.pitch_rad, host.yaw_rad
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    return (
-        cp * cy * n + cp * sy * e + -sp * d,
-        (sr * sp * cy - cr * sy) * n + (sr * sp * sy + cr * cy) * e + sr * cp * d,
-        (cr * sp * cy + sr * sy) * n + (cr * sp * sy - sr * cy) * e + cr * cp * d,
-    )
+    return rotate(body_from_ned_rows(host.roll_rad, host.pitch_rad, host.yaw_rad), n_i - n_h, e_i - e_h, d_i - d_h)
 
 
 class CameraSensor:
@@ -151,9 +142,6 @@ class CameraSensor:
         self._size_noise: list[float] = []  # drawn ahead from _size_rng, used from the end (reversed block)
         self._lens = _lens_of(params)
         self._camera = self._lens.camera
-        self._fx_px = self._camera.fx_px
-        self._fy_px = self._camera.fy_px
-        self._cx_px, self._cy_px = self._camera.cx_px, self._camera.cy_px
         self._angular_fx_px = params.angular_fx_px
         self._width_px = float(params.width_px)
         self._height_px = float(params.height_px)
@@ -207,8 +195,7 @@ class CameraSensor:
         else:
             if x_b <= 0.0:
                 return None, range_m
-            u_px = self._cx_px + self._fx_px * y_b / x_b  # the pinhole of saa_core.camera, without arrays
-            v_px = self._cy_px + self._fy_px * z_b / x_b
+            u_px, v_px = self._camera.pixel_of_body_xyz(x_b, y_b, z_b)
         if not (0.0 <= u_px <= self._width_px and 0.0 <= v_px <= self._height_px):
             return None, range_m
         return (u_px, v_px), range_m

@@ -68,7 +68,7 @@ class ImageCameraSensor(CameraSensor):
             self._attitude0 = (host.yaw_rad, host.pitch_rad)
         dyaw = math.remainder(host.yaw_rad - self._attitude0[0], math.tau)
         dpitch = host.pitch_rad - self._attitude0[1]
-        ou = int(round(np.clip(self._fx_px * dyaw, -MARGIN_PX, MARGIN_PX)))
+        ou = int(round(np.clip(self._camera.fx_px * dyaw, -MARGIN_PX, MARGIN_PX)))
         ov = int(round(np.clip(-self._camera.fy_px * dpitch, -MARGIN_PX, MARGIN_PX)))
         return MARGIN_PX + ou, MARGIN_PX + ov
 
