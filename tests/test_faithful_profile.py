@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from study.cli import main
+from study.world.sensing import sensor_profile
 from study.world.sensing.calibration import calibrate as calibration
-from study.world.sensing.calibration import sensor_profile
 from study.world.sensing.imaging import scene, silhouette
 from study.world.sensing.imaging.approach import fly_approach
 from study.world.sensing.sensor_profile import parse_profile

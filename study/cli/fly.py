@@ -31,33 +31,25 @@ def register(sub) -> None:
 
 
 def _run(args) -> int:
-    import numpy as np
-
     from study.errors import AircraftDiverged, SAAStudyError
     from study.world.flight.aircraft import JSBSimAircraft
     from study.world.flight.autopilot import TurnMode
     from study.world.flight.geodesy import GeodeticOrigin
+    from study.world.flight.trim_envelope import check_trimmable
     from study.world.flight.vehicle import AircraftInit
 
-    for flag, value, low in (
-        ("--seconds", args.seconds, 0.1),
-        ("--step-rate", abs(args.step_rate), 0.0),
-        ("--step-at", args.step_at, 0.0),
-        ("--step-duration", args.step_duration, 0.0),
-        ("--altitude", args.altitude, 30.0),
-    ):
-        if not (math.isfinite(value) and value >= low):
-            print(f"saa fly: {flag} = {value:g}: allowed a finite number >= {low:g}", file=sys.stderr)
-            return 2
+    refused = _refused_flag(args)
+    if refused:
+        print(refused, file=sys.stderr)
+        return 2
     model = MODELS[args.aircraft]
     airspeed = args.airspeed if args.airspeed is not None else DEFAULT_AIRSPEED_M_S[args.aircraft]
     heading = math.radians(args.heading_deg)
     init = AircraftInit(model, (0.0, 0.0, -args.altitude), heading, 0.0, airspeed)
+    # the envelope is tabled above sea level; this command flies above GeodeticOrigin's default height
+    origin_height_m = GeodeticOrigin().height_m
+    above_sea_m = origin_height_m + args.altitude
     try:
-        from study.world.flight.trim_envelope import check_trimmable
-
-        # the envelope is tabled above sea level; this command flies above GeodeticOrigin's default height
-        above_sea_m = GeodeticOrigin().height_m + args.altitude
         check_trimmable(model, (airspeed, airspeed), (above_sea_m, above_sea_m), "saa fly", "--airspeed")
     except ValueError as exc:
         print(exc, file=sys.stderr)
@@ -66,26 +58,54 @@ def _run(args) -> int:
     try:
         ac.reset(init, turn_mode=TurnMode[args.turn_mode.upper()], airspeed_hold=not args.no_airspeed_hold)
     except AircraftDiverged:  # JSBSim's trim did not converge (inside the tabled envelope, or above its top)
-        print(_trim_failed(model, airspeed, args.altitude, above_sea_m - args.altitude), file=sys.stderr)
+        print(_trim_failed(model, airspeed, args.altitude, origin_height_m), file=sys.stderr)
         return 2
     try:
-        if ac.autopilot is None:
-            ac.hold_line(heading, args.altitude, airspeed)
-        log = []
-        dt = 0.1
-        for k in range(round(args.seconds / dt)):
-            t = k * dt
-            if ac.autopilot is not None:
-                on = args.step != "none" and args.step_at <= t < args.step_at + args.step_duration
-                q = args.step_rate if on and args.step == "pitch" else 0.0
-                r = args.step_rate if on and args.step == "yaw" else 0.0
-                ac.command_rates(q, r)
-            log.append(ac.advance(dt))
+        states = _fly(ac, args, heading, airspeed)
     except SAAStudyError as err:
         from study.cli import one_line
 
         print(f"saa fly: {one_line(err)}", file=sys.stderr)
         return 1
+    _print_summary(ac, args, states, heading, airspeed)
+    return 0
+
+
+def _refused_flag(args) -> str:
+    """The message for the first flag out of its range, or ""."""
+    for flag, value, low in (
+        ("--seconds", args.seconds, 0.1),
+        ("--step-rate", abs(args.step_rate), 0.0),
+        ("--step-at", args.step_at, 0.0),
+        ("--step-duration", args.step_duration, 0.0),
+        ("--altitude", args.altitude, 30.0),
+    ):
+        if not (math.isfinite(value) and value >= low):
+            return f"saa fly: {flag} = {value:g}: allowed a finite number >= {low:g}"
+    return ""
+
+
+def _fly(ac, args, heading_rad: float, airspeed_m_s: float) -> list:
+    """The states of 0.1 s frames over ``--seconds``: the rate step on a model with the rate autopilot, else its
+    line hold."""
+    if ac.autopilot is None:
+        ac.hold_line(heading_rad, args.altitude, airspeed_m_s)
+    states = []
+    dt = 0.1
+    for k in range(round(args.seconds / dt)):
+        t = k * dt
+        if ac.autopilot is not None:
+            on = args.step != "none" and args.step_at <= t < args.step_at + args.step_duration
+            q = args.step_rate if on and args.step == "pitch" else 0.0
+            r = args.step_rate if on and args.step == "yaw" else 0.0
+            ac.command_rates(q, r)
+        states.append(ac.advance(dt))
+    return states
+
+
+def _print_summary(ac, args, log: list, heading: float, airspeed: float) -> None:
+    import numpy as np
+
     trim = ac.trim
     alt = np.array([s.altitude_m for s in log])
     spd = np.array([s.airspeed_m_s for s in log])
@@ -93,7 +113,7 @@ def _run(args) -> int:
     roll = np.array([s.roll_rad for s in log])
     beta = np.array([s.beta_rad for s in log])
     last = log[-1]
-    print(f"aircraft {model}  mode {args.turn_mode}  airspeed hold {'off' if args.no_airspeed_hold else 'on'}  "
+    print(f"aircraft {ac.model}  mode {args.turn_mode}  airspeed hold {'off' if args.no_airspeed_hold else 'on'}  "
           f"step {args.step}")  # fmt: skip
     print(f"load {ac.load_time_s * 1e3:.1f} ms, reset+trim {ac.reset_time_s * 1e3:.1f} ms")
     print(
@@ -111,7 +131,6 @@ def _run(args) -> int:
     print(f"final t {last.t_s:.1f} s: NED ({n:.1f}, {e:.1f}, {d:.1f}) m, airspeed {last.airspeed_m_s:.2f} m/s, "
           f"heading {heading_deg:.2f} deg, roll {math.degrees(last.roll_rad):.2f} deg, "
           f"pitch {math.degrees(last.pitch_rad):.2f} deg, alpha {math.degrees(last.alpha_rad):.2f} deg")  # fmt: skip
-    return 0
 
 
 def _trim_failed(model: str, airspeed_m_s: float, altitude_m: float, origin_height_m: float) -> str:

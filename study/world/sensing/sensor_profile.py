@@ -135,13 +135,8 @@ def _number(path: str, field: str, value, lo: float, hi: float) -> float:
     return float(value)
 
 
-def parse_profile(data: dict, path: str) -> SensorProfile:
-    try:
-        head = data["profile"]
-        fth = data["false_tracks_per_hour"]
-        classes_table = data["class"]
-    except KeyError as exc:
-        raise ValueError(f"{path}: missing table [{exc.args[0]}]") from None
+def _classes(classes_table: dict, path: str) -> tuple[ClassModel, ...]:
+    """The ``[class.<name>]`` tables: each target class's geometry and its detection fit per background."""
     classes = []
     for cname, table in classes_table.items():
         p50, scale = {}, {}
@@ -162,6 +157,17 @@ def parse_profile(data: dict, path: str) -> SensorProfile:
         )
     if not classes:
         raise ValueError(f"{path}: at least one [class.<name>] table is required")
+    return tuple(classes)
+
+
+def parse_profile(data: dict, path: str) -> SensorProfile:
+    try:
+        head = data["profile"]
+        fth = data["false_tracks_per_hour"]
+        classes_table = data["class"]
+    except KeyError as exc:
+        raise ValueError(f"{path}: missing table [{exc.args[0]}]") from None
+    classes = _classes(classes_table, path)
     g = head.get
     return SensorProfile(
         name=str(g("name", Path(path).stem)),
@@ -178,7 +184,7 @@ def parse_profile(data: dict, path: str) -> SensorProfile:
         false_track_speed_px_s=_number(path, "profile.false_track_speed_px_s", g("false_track_speed_px_s"), 0.0, 1e4),
         dropout_burst_rate_hz=_number(path, "profile.dropout_burst_rate_hz", g("dropout_burst_rate_hz", 0.0), 0.0, 100),
         dropout_burst_mean_s=_number(path, "profile.dropout_burst_mean_s", g("dropout_burst_mean_s", 0.1), 0.01, 600),
-        classes=tuple(classes),
+        classes=classes,
         path=path,
         threshold={
             bg: _number(path, f"threshold.{bg}", t, 0.0, 1e3)

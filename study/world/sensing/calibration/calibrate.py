@@ -295,7 +295,15 @@ def profile_toml(cal: Calibration, name: str, command: str, description: str) ->
         "",
         "[false_tracks_per_hour]             # full frame, measured at the threshold (counted onsets / exposure)",
         *(f"{bg} = {m.rate(cal.tau[bg])[0]:.4f}" for bg, m in cal.false_alarms.items()),
+        *_measured_sections(cal),
+        *_class_sections(cal),
     ]
+    return "\n".join(lines) + "\n"
+
+
+def _measured_sections(cal: Calibration) -> list[str]:
+    """The profile's ``[false_tracks_measured.<background>]`` tables: the counts behind each false-track rate."""
+    lines = []
     for bg, m in cal.false_alarms.items():
         rate, k, lo, hi = m.rate(cal.tau[bg])
         ladder, counts = m.taus.tolist(), m.onsets.tolist()
@@ -319,6 +327,12 @@ def profile_toml(cal: Calibration, name: str, command: str, description: str) ->
                 f"own_frames = {own.frames}   # the calibration's own count (--sky-frames)",
                 f"own_ladder_onsets = [{', '.join(str(c) for c in own.onsets.tolist())}]",
             ]
+    return lines
+
+
+def _class_sections(cal: Calibration) -> list[str]:
+    """The profile's ``[class.<name>]`` tables: each target class's geometry and detection fit per background."""
+    lines = []
     for cname in approach_geometry(cal.shape):
         target = target_for(cname, cal.shape)
         height = (
@@ -332,7 +346,7 @@ def profile_toml(cal: Calibration, name: str, command: str, description: str) ->
             f = cal.detection[cname, bg]
             fitted = f"{{p50 = {f.p50:.5f}, scale = {f.scale:.5f}}}"
             lines.append(f"{bg} = {fitted}   # rho {f.rho:.3f}, {f.n_frames} frames")
-    return "\n".join(lines) + "\n"
+    return lines
 
 
 def _mean_rho(cal: Calibration, background: str | None = None) -> float:
