@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from saa_core.camera import PinholeCamera
-from saa_core.conventions import bearing_from_body_xyz
+from saa_core.conventions import bearing_from_body_xyz, body_xyz
 from study.encounter.intruder import Behaviour, IntruderGuidance, air_mass_state
 from study.encounter.log import EncounterLog, signals
 from study.encounter.metrics import Metrics, compute_metrics
@@ -38,7 +38,6 @@ from study.world.flight.autopilot import TurnMode
 from study.world.flight.guidance import PathFollower, RouteFollower, StraightPath, WaypointPath
 from study.world.flight.vehicle import AircraftInit, FlightModel, Vehicle
 from study.world.sensing.camera_choice import make_sensor
-from study.world.sensing.sensor import body_xyz
 
 
 class Outcome(enum.Enum):

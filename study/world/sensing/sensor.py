@@ -40,8 +40,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from saa_core.conventions import body_from_ned_rows, rotate
-from saa_core.types import Bearing, floats, frozen_record
+from saa_core.conventions import body_xyz
+from saa_core.types import Bearing, frozen_record
 from study.world.flight.state import AircraftState
 from study.world.sensing.detector_model import ProfileDetector
 from study.world.sensing.lens import Lens
@@ -123,14 +123,6 @@ def undistort_to_bearing(detection: PixelDetection, params: SensorParams) -> Bea
     )
 
 
-def body_xyz(host: AircraftState, target_position_ned_m) -> tuple[float, float, float]:
-    """The target's position relative to the host in the host's body axes (m), ``p_b = R_bn (p_target - p_host)``
-    in floats (every frame of every encounter, for the camera and the full log's true bearing)."""
-    n_i, e_i, d_i = floats(target_position_ned_m)
-    n_h, e_h, d_h = floats(host.position_ned_m)
-    return rotate(body_from_ned_rows(host.roll_rad, host.pitch_rad, host.yaw_rad), n_i - n_h, e_i - e_h, d_i - d_h)
-
-
 class CameraSensor:
     """The forward camera and its one-target detector; ``frame`` once per camera frame."""
 
@@ -189,13 +181,11 @@ class CameraSensor:
         range_m = math.sqrt(x_b * x_b + y_b * y_b + z_b * z_b)
         if self._lens.enabled:
             pixel = self._lens.project((x_b, y_b, z_b))
-            if pixel is None:
-                return None, range_m
-            u_px, v_px = pixel
         else:
-            if x_b <= 0.0:
-                return None, range_m
-            u_px, v_px = self._camera.pixel_of_body_xyz(x_b, y_b, z_b)
+            pixel = self._camera.pixel_of_body_xyz(x_b, y_b, z_b)
+        if pixel is None:  # not imaged: behind the camera, or beyond the lens's fold
+            return None, range_m
+        u_px, v_px = pixel
         if not (0.0 <= u_px <= self._width_px and 0.0 <= v_px <= self._height_px):
             return None, range_m
         return (u_px, v_px), range_m
