@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from saa_core.camera import PinholeCamera
-from saa_core.conventions import bearing_from_body_xyz
+from saa_core.conventions import bearing_from_body_xyz, body_xyz
 from saa_core.derotation import LevelFrameView, derotate_roll
 from saa_core.logic import make_logic as make_saa_logic
 from study.encounter.intruder import Behaviour, IntruderGuidance, air_mass_state
@@ -45,7 +45,6 @@ from study.world.flight.kinematic import KinematicAircraft
 from study.world.flight.track_follower import TrackFollower
 from study.world.flight.vehicle import AircraftInit, FlightModel, Vehicle
 from study.world.sensing.camera_choice import make_sensor
-from study.world.sensing.sensor import body_xyz
 
 
 class Outcome(enum.Enum):
