@@ -254,12 +254,13 @@ class DynamicEnvelope:
     def update(self, q, q_dot, grow: bool = True) -> EnvelopeShape:
         """One SAA step with the intruder bearing ``q`` (rad) and its rate ``q_dot`` (rad/s), pairs. The radius grows
         by eps0 unless ``grow`` is False (a variant that grows only on detections); the first update gives r0."""
-        q, (d0, d1) = _pair("q", q), _pair("q_dot", q_dot)
         if self._shape is None:
             radius_rad = self.r0_rad
         else:
             radius_rad = self._shape.radius_rad + self.eps0_rad if grow else self._shape.radius_rad
-        self._shape = EnvelopeShape(q, radius_rad, (d0, d1), self.alpha_s, math.hypot(d0, d1) > self.eps1_rad_s)
+        # a NaN speed is not above eps1; the shape then refuses the NaN itself (naming centre_rad or q_dot_rad_s)
+        ellipse_active = math.hypot(*q_dot) > self.eps1_rad_s
+        self._shape = EnvelopeShape(q, radius_rad, q_dot, self.alpha_s, ellipse_active)
         self._updates += 1
         return self._shape
 

@@ -22,7 +22,7 @@ IDLE without a track, DONE on its loss); a rule supplies ``_decide`` (mode, rate
 named hooks, each a no-op or the paper's rule here: ``_grows`` (does L grow this frame), ``_servo`` (the shape the
 servo aims at), ``_aim`` (the aim point q_n), ``_switches`` (trigger, leave, enter), ``_avoid_rates`` and
 ``_return_rates`` (the laws), ``_on_mode`` (after the transition); ``_observe`` and ``_forget`` run every tracked
-frame and at a track's end.
+frame and at a track's end; a variant adds telemetry by extending ``_decide``.
 
 Envelope growth. eq. 1 grows the radius by eps0 every frame, which moves q_n away from the centre at
 ``eps0 * rate / r`` times ``q_n - q`` (exact for the circle, the proportions of O u S being kept). This rate is
@@ -184,15 +184,18 @@ class IntruderTrack:
         self._gated_before += self.estimator.n_gated
         self.estimator.reset()
 
-    def command(self, t_s: float, mode: Mode, rates: RateCommand | None = None, **fields) -> Command:
-        """This frame's ``Command``: flying ``rates`` (the logic is active) or, without them, inactive; ``fields``
-        (telemetry) replace the NaN defaults."""
-        if not fields.keys() <= _COMMAND_FIELDS:  # what Command(**values) would refuse
-            raise TypeError(f"Command has no field(s) {sorted(fields.keys() - _COMMAND_FIELDS)}")
+    def command(
+        self, t_s: float, mode: Mode, rates: RateCommand | None = None, telemetry: dict | None = None
+    ) -> Command:
+        """This frame's ``Command``: flying ``rates`` (the logic is active) or, without them, inactive; the fields
+        in ``telemetry`` replace the NaN defaults."""
+        telemetry = telemetry or {}
+        if not telemetry.keys() <= _COMMAND_FIELDS:  # what Command(**values) would refuse
+            raise TypeError(f"Command has no field(s) {sorted(telemetry.keys() - _COMMAND_FIELDS)}")
         est = self.estimator
         values = {
             **_INACTIVE,
-            **fields,
+            **telemetry,
             "t_s": t_s,
             "mode": mode,
             "consecutive_misses": est.consecutive_misses,
@@ -261,14 +264,14 @@ class TrackingLogic:
             self._forget()
             return self._track.command(t_s, Mode.IDLE)
         if self._observe(t_s, est, bearing, own) or lost:
-            cmd = self._track.command(t_s, Mode.DONE, q=est.q, q_dot=est.q_dot)
+            cmd = self._track.command(t_s, Mode.DONE, telemetry={"q": est.q, "q_dot": est.q_dot})
             self._track.drop()
             self._forget()
             self._mode = Mode.DONE
             return cmd
         mode, rates, telemetry = self._decide(t_s, est, own, inputs)
         self._mode = mode
-        return self._track.command(t_s, mode, rates, **telemetry)
+        return self._track.command(t_s, mode, rates, telemetry)
 
     def _observe(self, t_s: float, est: BearingEstimate, bearing: Bearing | None, own: OwnState) -> bool:
         """Every tracked frame, before the loss test; True ends the track as well (default: nothing)."""
@@ -349,7 +352,6 @@ class Supervisor(TrackingLogic):
             "de_dt_hat": np.array((h0, h1)),
             "q_d": q_d,
             "forward_in_envelope": frame.nose.inside,
-            **self._telemetry(),
         }
         return Decision(mode, rates, telemetry)
 
@@ -392,10 +394,6 @@ class Supervisor(TrackingLogic):
 
     def _on_mode(self, mode: Mode, est: BearingEstimate, own: OwnState) -> None:
         """After this frame's transition to ``mode`` (default: nothing)."""
-
-    def _telemetry(self) -> dict:
-        """Command fields a variant adds (default: none)."""
-        return {}
 
     def _avoid_rates(self, e0: float, e1: float, h0: float, h1: float, own: OwnState, d_m: float) -> RateCommand:
         """eq. 10 with the servo error ``e`` and ``de/dt_hat``, saturated."""

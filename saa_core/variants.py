@@ -48,9 +48,11 @@ from saa_core.looming import LoomingEstimator, miss_in_sizes
 from saa_core.params import SAAParams
 from saa_core.supervisor import (
     NAN_PAIR,
+    Decision,
     EnvelopeFrame,
     IntruderTrack,
     Mode,
+    StepInputs,
     Supervisor,
     Switches,
 )
@@ -173,8 +175,10 @@ class EnvelopeVariant(Supervisor):
         self._loom.reset()
         self._turn_sign = self._climb_sign = 0.0
 
-    def _telemetry(self) -> dict:
-        return {"tau_s": self._loom.tau_s, "miss_sizes": self.miss_sizes}
+    def _decide(self, t_s: float, est: BearingEstimate, own: OwnState, inputs: StepInputs) -> Decision:
+        decision = super()._decide(t_s, est, own, inputs)
+        decision.telemetry.update(tau_s=self._loom.tau_s, miss_sizes=self.miss_sizes)
+        return decision
 
     # The envelope's hooks.
 

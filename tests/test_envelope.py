@@ -223,8 +223,14 @@ def test_dynamic_envelope_evolution():
         (lambda: DynamicEnvelope(0.1, -0.01, 0.2, 1.0), "eps0_rad"),
         (lambda: DynamicEnvelope(0.1, 0.01, math.nan, 1.0), "eps1_rad_s"),
         (lambda: DynamicEnvelope(0.1, 0.01, 0.2, -1.0), "alpha_s"),
-        (lambda: DynamicEnvelope(0.1, 0.01, 0.2, 1.0).update([0.0, math.nan], [0.0, 0.0]), "^q must be finite"),
-        (lambda: DynamicEnvelope(0.1, 0.01, 0.2, 1.0).update([0.0, 0.0], [0.0, 0.0, 0.0]), "^q_dot must be a pair"),
+        (
+            lambda: DynamicEnvelope(0.1, 0.01, 0.2, 1.0).update([0.0, math.nan], [0.0, 0.0]),
+            "^centre_rad must be finite",
+        ),
+        (
+            lambda: DynamicEnvelope(0.1, 0.01, 0.2, 1.0).update([0.0, 0.0], [0.0, 0.0, 0.0]),
+            "^q_dot_rad_s must be a pair",
+        ),
         (lambda: EnvelopeShape([0.0, 0.0], math.inf), "radius_rad"),
         (lambda: EnvelopeShape([0.0], 0.1), "centre_rad"),
         (lambda: EnvelopeShape([0.0, 0.0], 0.1).contains([math.nan, 0.0]), "point"),

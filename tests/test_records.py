@@ -76,7 +76,7 @@ def test_an_inactive_command_has_every_field_and_an_unknown_one_is_refused():
     )
     assert repr(track.command(1.0, Mode.IDLE)) == repr(expected)
     with pytest.raises(TypeError, match="no field"):
-        track.command(1.0, Mode.IDLE, radius=0.3)  # a typo of radius_rad: Command(radius=...) refused it too
+        track.command(1.0, Mode.IDLE, telemetry={"radius": 0.3})  # a typo of radius_rad: Command refused it too
 
 
 def test_replaced_equals_dataclasses_replace_and_leaves_the_record_alone():
