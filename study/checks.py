@@ -36,3 +36,12 @@ def integer_in(label: str, value: Any, low: int, high: int, *, error: type[Excep
     if not low <= value <= high:
         raise error(f"{label} = {value!r} is out of range; allowed {low:g} .. {high:g}")
     return value
+
+
+def one_line(exc: BaseException) -> str:
+    """An exception as one line: its message's first line (OS errors: the file and the error)."""
+    if isinstance(exc, OSError) and exc.strerror:
+        where = f"{exc.filename}: " if exc.filename else ""
+        return f"{where}{exc.strerror}"
+    text = str(exc).strip().splitlines()
+    return text[0] if text else type(exc).__name__

@@ -85,9 +85,11 @@ class EncounterModelFile:
 
 def _sections(path: Path) -> dict[str, list[str]]:
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ModelFileError(f"{path}: cannot read ({exc.strerror})") from None
+    except UnicodeDecodeError:
+        raise ModelFileError(f"{path}: not an MIT LL model file (not text)") from None
     found: dict[str, list[str]] = {}
     current = None
     for line in text.splitlines():

@@ -21,12 +21,13 @@ speed (calm air), as MIT LL does. The heading starts at 0 (north); pairing rotat
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from study.airspace.model_file import EncounterModelFile, read_model
+from study.airspace.model_file import EncounterModelFile, ModelFileError, read_model
 from study.airspace.network import NetworkSampler
 from study.errors import SAAStudyError
 from study.units import FPM_M_S, FT_M, KT_M_S
@@ -94,6 +95,29 @@ def model_path(name_or_path: str | Path) -> Path:
     if (MODELS_DIR / s).is_file():
         return MODELS_DIR / s
     return Path(s)
+
+
+def check_model(name_or_path: str | Path) -> Path:
+    """The model file of a short name or path, parsed and validated now (``read_model``): a file that is not an MIT
+    LL parameter file is refused at load, in one ``ModelFileError`` line, not on every worker. Parsed once per
+    file version (~0.14 s)."""
+    path = model_path(name_or_path)
+    try:
+        stat = path.stat()
+    except OSError as exc:
+        raise ModelFileError(f"{path}: cannot read the model file ({exc.strerror})") from None
+    _parsed(str(path.resolve()), stat.st_mtime_ns, stat.st_size)
+    return path
+
+
+@functools.lru_cache(maxsize=8)
+def _parsed(path: str, mtime_ns: int, size: int) -> UncorrelatedModel:
+    try:
+        return UncorrelatedModel(read_model(path))
+    except ModelFileError:
+        raise
+    except (ValueError, IndexError, KeyError, TrackSamplingError) as exc:  # parsed, but its networks do not fit
+        raise ModelFileError(f"{path}: not a usable MIT LL model file ({exc})") from None
 
 
 class UncorrelatedModel:

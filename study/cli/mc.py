@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 
 
@@ -15,7 +16,7 @@ def register(sub) -> None:
     )
     p.add_argument("study", help="study file (TOML), e.g. study/studies/example.toml")
     p.add_argument("--out", required=True, help="results file (SQLite), created if missing")
-    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
+    p.add_argument("--workers", type=int, default=None, help="local worker processes (default and at most: the cores)")
     p.add_argument("--encounters", type=int, default=None, help="fly only the first N encounters of the study")
     p.add_argument(
         "--scheduler",
@@ -29,8 +30,11 @@ def register(sub) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument(
         "--allow-other-code",
+        "--allow-changed-inputs",
+        dest="allow_other_code",
         action="store_true",
-        help="with --resume: continue a store whose runs came from other code (mixes their results)",
+        help="with --resume: continue a store whose runs came from other code, or whose inputs (base scenario, "
+        "encounter table, model file, sensor profiles) have changed since (mixes their results)",
     )
     p.add_argument(
         "--flight",
@@ -41,28 +45,42 @@ def register(sub) -> None:
     p.set_defaults(func=_run)
 
 
+def cores() -> int:
+    """The cores this process may run on: the cap of local workers (``--workers``) without ``--scheduler``."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def _check_numbers(args) -> str | None:
+    """The first refused number of the command line, as its one-line message (None: all fine)."""
+    limit = None if args.scheduler else cores()
+    if args.workers is not None and not (1 <= args.workers <= (limit or args.workers)):
+        more = f"..{limit} (the cores of this machine; a cluster: --scheduler)" if limit else " or more"
+        return f"--workers = {args.workers}: allowed 1{more}"
+    if args.encounters is not None and args.encounters < 1:
+        return f"--encounters = {args.encounters}: allowed 1 or more"
+    if args.retries < 0:
+        return f"--retries = {args.retries}: allowed 0 or more"
+    if args.retry_failed and not args.resume:
+        return "--retry-failed needs --resume"
+    return None
+
+
 def _run(args) -> int:
-    from study.mc.runner import DEFAULT_FLIGHT, run_study
+    from study.identity import study_inputs
+    from study.mc.runner import DEFAULT_FLIGHT, resolve_flight, run_study
     from study.mc.stats import format_summary, summarize
     from study.mc.store import StoreError, failed_runs, load_results
     from study.mc.studyfile import load_study
-    from study.outputs import check_output
+    from study.outputs import plan_outputs
 
-    if args.workers is not None and args.workers < 1:
-        print(f"saa mc: --workers = {args.workers}: allowed 1 or more", file=sys.stderr)
-        return 2
-    if args.encounters is not None and args.encounters < 1:
-        print(f"saa mc: --encounters = {args.encounters}: allowed 1 or more", file=sys.stderr)
-        return 2
-    if args.retries < 0:
-        print(f"saa mc: --retries = {args.retries}: allowed 0 or more", file=sys.stderr)
-        return 2
-    if args.retry_failed and not args.resume:
-        print("saa mc: --retry-failed needs --resume", file=sys.stderr)
+    problem = _check_numbers(args)
+    if problem:
+        print(f"saa mc: {problem}", file=sys.stderr)
         return 2
     resume_cmd = f"saa mc {args.study} --out {args.out} --resume"
-    from study.mc.runner import resolve_flight
-
     try:
         resolve_flight(args.flight or DEFAULT_FLIGHT)  # here, not as a failed run on every worker
     except (ImportError, AttributeError, ValueError) as exc:
@@ -72,8 +90,8 @@ def _run(args) -> int:
         )
         return 2
     try:
-        study = load_study(args.study)
-        check_output(args.out, [args.study], "--out results file")
+        study = _load(args.study, load_study)
+        plan_outputs([args.study, *study_inputs(study).values()], {"--out results file": args.out})
         result = run_study(
             study,
             args.out,
@@ -113,3 +131,18 @@ def _run(args) -> int:
         )
         return 1
     return 0
+
+
+def _load(path: str, load_study):
+    """The parsed study; a variant-evaluation study (arms with ``options``) gets the command that flies it."""
+    from study.mc.studyfile import StudyError
+
+    try:
+        return load_study(path)
+    except StudyError as exc:
+        if "'options'" in str(exc) and "[arm]" in str(exc):
+            raise StudyError(
+                f"{exc}; arm options belong to a variant evaluation: fly it with saa variant-eval {path} "
+                "--out RESULTS.csv"
+            ) from None
+        raise

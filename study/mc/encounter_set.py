@@ -4,8 +4,10 @@ A serial runner with CSV output, kept for quick looks; the study tool's path is 
 --out uncor.sqlite`` (``study.mc.encounter_study``: the Dask runner, the SQLite store, resume, any schema option in
 an arm, the same encounters from the same seed). Its statistics are ``study.mc.stats.weighted_paired_summary``.
 
-    python -m study.mc.encounter_set study/studies/uncor.toml --out uncor.csv [--n 200] [--export set.parquet]
-    python -m study.mc.encounter_set uncor.csv          # the summary table of (partial) results again
+    saa encounter-set study/studies/uncor.toml --out uncor.csv [--n 200] [--export set.parquet]
+    saa encounter-set uncor.csv          # the summary table of (partial) results again
+
+(``python -m study.mc.encounter_set`` is the same command.)
 
 A study file (TOML) names the encounter source and the arms:
 
@@ -37,7 +39,6 @@ that encounter, and counted.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import sys
 import time
@@ -48,14 +49,16 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from study.airspace.model_file import ModelFileError
 from study.airspace.pairing import Encounter, PairingDesign, pair
-from study.airspace.uncor import Conditioning, UncorrelatedModel
+from study.airspace.uncor import AIRSPACE_CLASSES, MODELS, Conditioning, UncorrelatedModel, check_model
+from study.checks import integer_in, one_line, real_in
 from study.encounter.engine import run_encounter
 from study.encounter.scenario import Scenario, load_scenario
-from study.encounter.track_file import read_encounters, write_encounters
+from study.encounter.track_file import read_encounters
 from study.errors import SAAStudyError
 from study.mc.stats import BOOTSTRAP_REPLICATES, effective_sample_size, weighted_paired_summary
-from study.outputs import atomic_path, check_output
+from study.outputs import write_output
 from study.world.flight.track_follower import ENVELOPE_MARGIN_M_S, GA_ENVELOPES, TimedTrack, select_model
 from study.world.flight.vehicle import AircraftInit
 
@@ -96,51 +99,113 @@ class EncounterStudy:
     table: Path | None = None
 
 
-def load_study(path: str | Path) -> EncounterStudy:
-    path = Path(path)
+TOP_LEVEL = ("encounters", "host", "arm")
+ENCOUNTERS_KEYS = ("source", "model", "airspace_class", "n", "seed", "table")
+HOST_KEYS = ("scenario", "airspeed_m_s", "altitude_m")
+ARM_KEYS = ("name", "saa", "overrides", "options")  # options: the logic's (study.mc.variant_eval)
+
+
+def _table(path: Path, name: str, value, allowed: tuple[str, ...]) -> dict:
+    if not isinstance(value, dict):
+        raise EncounterStudyError(f"{path}: [{name}] must be a table (fields {', '.join(allowed)})")
+    unknown = sorted(set(value) - set(allowed))
+    if unknown:
+        raise EncounterStudyError(f"{path}: [{name}] unknown field(s) {unknown}; allowed {', '.join(allowed)}")
+    return value
+
+
+def _read(path: Path) -> dict:
     try:
-        doc = tomllib.loads(path.read_text())
-    except (OSError, tomllib.TOMLDecodeError) as exc:
+        doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise EncounterStudyError(f"{path}: cannot read ({exc})") from None
-    enc, host = doc.get("encounters", {}), doc.get("host", {})
+    return _table(path, "<top level>", doc, TOP_LEVEL)
+
+
+def _arm(path: Path, k: int, a, base: Scenario, seen: set) -> Arm:
+    a = _table(path, f"[arm] #{k + 1}", a, ARM_KEYS)
+    name, saa, overrides = a.get("name"), a.get("saa", True), a.get("overrides", {})
+    where = f"{path}: [[arm]] #{k + 1}"
+    if not isinstance(name, str) or not name or name in seen:
+        raise EncounterStudyError(f"{where} name = {name!r}: every arm needs its own non-empty name")
+    if not isinstance(saa, bool):
+        raise EncounterStudyError(f"{where} {name!r} saa = {saa!r}; allowed true or false")
+    for key, value in (("overrides", overrides), ("options", a.get("options", {}))):
+        if not isinstance(value, dict):
+            raise EncounterStudyError(f"{where} {name!r} {key} must be a table, got {value!r}")
+    bad = [k for k in overrides if k not in ARM_FIELDS]
+    if bad:
+        raise EncounterStudyError(f"{where} {name!r}: override {bad[0]!r}; allowed {', '.join(ARM_FIELDS)}")
+    arm = Arm(name, saa, tuple(sorted(overrides.items())))
+    try:
+        arm.apply(base)  # before the first flight: a bad value (e.g. an unknown sensor profile) fails here
+    except (ValueError, TypeError) as exc:
+        raise EncounterStudyError(f"{where} {name!r}: {exc}") from None
+    seen.add(name)
+    return arm
+
+
+def _real(path: Path, where: str, value, low: float, high: float) -> float:
+    return real_in(f"{path}: {where}", value, low, high, error=EncounterStudyError)
+
+
+def load_study(path: str | Path) -> EncounterStudy:
+    """Parse and validate a study file; every refusal is one ``EncounterStudyError`` line naming file and field."""
+    path = Path(path)
+    doc = _read(path)
+    enc = _table(path, "encounters", doc.get("encounters", {}), ENCOUNTERS_KEYS)
+    host = _table(path, "host", doc.get("host", {}), HOST_KEYS)
     source = enc.get("source", "mitll-uncor")
     if source not in ("mitll-uncor", "table"):
         raise EncounterStudyError(f'{path}: [encounters] source = {source!r}; allowed "mitll-uncor", "table"')
-    n = enc.get("n", 100)
-    if not isinstance(n, int) or not 1 <= n <= 10**6:
-        raise EncounterStudyError(f"{path}: [encounters] n = {n!r}; allowed an integer 1-1000000")
-    base = load_scenario(host.get("scenario", "paper-1-head-on"))
+    n = integer_in(f"{path}: [encounters] n", enc.get("n", 100), 1, 10**6, error=EncounterStudyError)
+    seed = integer_in(f"{path}: [encounters] seed", enc.get("seed", 1), 0, 2**63 - 1, error=EncounterStudyError)
+    scenario = host.get("scenario", "paper-1-head-on")
+    if not isinstance(scenario, str) or not scenario:
+        raise EncounterStudyError(f"{path}: [host] scenario = {scenario!r}; allowed a scenario name or file")
+    try:
+        base = load_scenario(scenario)
+    except SAAStudyError as exc:
+        raise EncounterStudyError(f"{path}: [host] scenario: {exc}") from None
     design = PairingDesign(
-        host_speed_m_s=float(host.get("airspeed_m_s", 20.0)), host_altitude_m=float(host.get("altitude_m", 300.0))
+        host_speed_m_s=_real(path, "[host] airspeed_m_s", host.get("airspeed_m_s", 20.0), 1.0, 150.0),
+        host_altitude_m=_real(path, "[host] altitude_m", host.get("altitude_m", 300.0), 30.0, 6000.0),
     )
-    arms = []
-    for a in doc.get("arm", []):
-        bad = [k for k in a.get("overrides", {}) if k not in ARM_FIELDS]
-        if bad:
-            raise EncounterStudyError(
-                f"{path}: [[arm]] {a.get('name')!r}: override {bad[0]!r}; allowed {', '.join(ARM_FIELDS)}"
-            )
-        arm = Arm(str(a["name"]), bool(a.get("saa", True)), tuple(sorted(a.get("overrides", {}).items())))
-        try:
-            arm.apply(base)  # before the first flight: a bad value (e.g. an unknown sensor profile) fails here
-        except (ValueError, TypeError) as exc:
-            raise EncounterStudyError(f"{path}: [[arm]] {arm.name!r}: {exc}") from None
-        arms.append(arm)
+    arms_raw, seen = doc.get("arm", []), set()
+    if not isinstance(arms_raw, list):
+        raise EncounterStudyError(f"{path}: [[arm]] must be a list of tables, the first unequipped (saa = false)")
+    arms = [_arm(path, k, a, base, seen) for k, a in enumerate(arms_raw)]
     if not arms or arms[0].saa:
         raise EncounterStudyError(f"{path}: the first [[arm]] must be the unequipped one (saa = false)")
-    table = path.parent / enc["table"] if source == "table" else None
+    model, cls = enc.get("model", "fwse"), enc.get("airspace_class")
+    if cls is not None and cls not in AIRSPACE_CLASSES:
+        raise EncounterStudyError(f"{path}: [encounters] airspace_class = {cls!r}; allowed {AIRSPACE_CLASSES}")
+    table = _source_file(path, source, enc)
     return EncounterStudy(
-        path,
-        base,
-        tuple(arms),
-        source,
-        str(enc.get("model", "fwse")),
-        Conditioning(airspace_class=enc.get("airspace_class")),
-        n,
-        int(enc.get("seed", 1)),
-        design,
-        table,
+        path, base, tuple(arms), source, str(model), Conditioning(airspace_class=cls), n, seed, design, table
     )
+
+
+def _source_file(path: Path, source: str, enc: dict) -> Path | None:
+    """The encounter table (read now: a bad one is refused before the first flight), or the model checked."""
+    if source == "table":
+        if not isinstance(enc.get("table"), str) or not enc["table"]:
+            raise EncounterStudyError(f'{path}: [encounters] table: source = "table" needs the encounter-set file')
+        table = path.parent / enc["table"]
+        read_encounters(table)
+        return table
+    if "table" in enc:
+        raise EncounterStudyError(f'{path}: [encounters] table: only with source = "table"')
+    model = enc.get("model", "fwse")
+    try:
+        if not isinstance(model, str) or not model:
+            raise ModelFileError("not a name or path")
+        check_model(model)
+    except ModelFileError as exc:
+        raise EncounterStudyError(
+            f"{path}: [encounters] model = {model!r}: {one_line(exc)}; allowed {', '.join(MODELS)} or a model file"
+        ) from None
+    return None
 
 
 def encounters_of(study: EncounterStudy, n: int | None = None) -> list[Encounter]:
@@ -214,8 +279,8 @@ def fly(study: EncounterStudy, encounters: list[Encounter], out: Path | None = N
                 row.update(outcome="error", failed=True, error=str(exc)[:200])
             rows.append(row)
         if out is not None and (i % 10 == 9 or i == len(encounters) - 1):
-            with atomic_path(out) as tmp:  # whole or not at all (study.outputs)
-                pd.DataFrame(rows).to_csv(tmp, index=False)
+            frame = pd.DataFrame(rows)  # whole or not at all (study.outputs)
+            write_output(out, lambda tmp, frame=frame: frame.to_csv(tmp, index=False), "results CSV")
         print(f"{i + 1}/{len(encounters)} encounters, {time.perf_counter() - t_start:.0f} s", file=log, flush=True)
     return pd.DataFrame(rows)
 
@@ -260,37 +325,54 @@ def summarise(results: pd.DataFrame, seed: int = 0, replicates: int = BOOTSTRAP_
     return pd.DataFrame(out)
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m study.mc.encounter_set", description=__doc__.split("\n")[0])
-    ap.add_argument("study", help="a study file (.toml), or a results CSV to summarise again")
-    ap.add_argument("--out", help="results CSV (one row per encounter and arm)")
-    ap.add_argument("--n", type=int, default=None, help="encounters (default: the study file's n)")
-    ap.add_argument("--export", default=None, help="also write the encounter set (.csv / .parquet)")
-    args = ap.parse_args(argv)
-    try:
-        if args.study.endswith(".csv"):
-            try:
-                results = pd.read_csv(args.study)
-            except OSError as exc:
-                raise EncounterStudyError(f"{args.study}: cannot read ({exc.strerror})") from None
-            print(summarise(results).to_string(index=False, float_format=lambda x: f"{x:.4g}"))
-            return 0
-        if not args.out:
-            raise EncounterStudyError("--out is required to fly a study")
-        study = load_study(args.study)
-        encs = encounters_of(study, args.n)
-        check_output(args.out, [args.study], "--out results CSV")
-        if args.export:
-            check_output(args.export, [args.study, args.out], "--export")
-            with atomic_path(args.export) as tmp:
-                write_encounters(encs, tmp)
-        results = fly(study, encs, Path(args.out))
-        print(summarise(results).to_string(index=False, float_format=lambda x: f"{x:.4g}"))
-    except SAAStudyError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    return 0
+RESULT_COLUMNS = {  # what the summary reads from a results CSV: column -> kind
+    "encounter": "integer",
+    "arm": "text",
+    "failed": "flag",
+    "nmac": "flag",
+    "lowc": "flag",
+    "in_view": "flag",
+    "weight": "weight",
+    "flux_weight_m_s": "weight",
+}
 
 
-if __name__ == "__main__":
-    sys.exit(main())
+def read_results(paths: list[str | Path], columns: dict[str, str] = RESULT_COLUMNS) -> pd.DataFrame:
+    """Results CSVs of ``fly`` (one or more, concatenated) checked column by column; one line naming the file and
+    the column for anything the summary could not read (``flag``: true/false; failed runs may lack metrics)."""
+    frames = []
+    for path in paths:
+        try:
+            df = pd.read_csv(path)
+        except (OSError, UnicodeDecodeError, ValueError) as exc:
+            raise EncounterStudyError(f"{path}: cannot read the results CSV ({one_line(exc)})") from None
+        missing = [c for c in columns if c not in df.columns]
+        if missing or df.empty:
+            raise EncounterStudyError(
+                f"{path}: not a results CSV of this runner (missing column(s) {missing or 'none'}, {len(df)} rows)"
+            )
+        ok = ~df["failed"].astype(str).str.lower().isin(("true", "1", "1.0"))
+        for col, kind in columns.items():
+            _check_column(path, df, col, kind, ok)
+        frames.append(df)
+    return pd.concat(frames, ignore_index=True)
+
+
+def _check_column(path, df: pd.DataFrame, col: str, kind: str, ok: pd.Series) -> None:
+    values = df[col] if kind in ("integer", "text", "weight") or col == "failed" else df.loc[ok, col]
+    if kind == "flag":
+        good = values.astype(str).str.lower().isin(("true", "false", "1", "0", "1.0", "0.0"))
+    elif kind == "text":
+        good = values.notna()
+    else:
+        x = pd.to_numeric(values, errors="coerce")
+        good = np.isfinite(x) & ((x == np.round(x)) & (x >= 0) if kind == "integer" else x > 0)
+    if not bool(np.all(good)):
+        row = int(np.flatnonzero(~np.asarray(good))[0])
+        raise EncounterStudyError(f"{path}: column {col}: {values.iloc[row]!r} is not a valid {kind}")
+
+
+if __name__ == "__main__":  # the old entry point: the same as ``saa encounter-set`` (study/cli/encounter_set.py)
+    from study.cli import main
+
+    sys.exit(main(["encounter-set", *sys.argv[1:]]))

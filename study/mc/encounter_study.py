@@ -367,7 +367,9 @@ def _alias(name: str) -> str:
 
 def parse_encounter_study(source: str, text: str, data: dict[str, Any] | None = None) -> EncounterStudy:
     """Parse and validate an encounter-set study; every error is one ``StudyError`` line naming file and field."""
-    from study.airspace.uncor import AIRSPACE_CLASSES, MODELS, model_path
+    from study.airspace.model_file import ModelFileError
+    from study.airspace.uncor import AIRSPACE_CLASSES, MODELS, check_model, model_path
+    from study.checks import one_line
     from study.encounter.scenario import load_scenario
     from study.errors import SAAStudyError
     from study.world.flight.trim_envelope import TrimEnvelopeError, check_trimmable
@@ -386,11 +388,15 @@ def parse_encounter_study(source: str, text: str, data: dict[str, Any] | None = 
     n = _int(source, "encounters", "n", enc.get("n", 100), 1, 1_000_000)
     seed = _int(source, "encounters", "seed", enc.get("seed", 1), 0, 2**63 - 1)
     model = enc.get("model", "fwse")
-    if not isinstance(model, str) or not model_path(model).is_file():
+    try:
+        if not isinstance(model, str) or not model_path(model).is_file():
+            raise ModelFileError("no such file")
+        check_model(model)  # parsed now: a file that is not a model is refused here, not on every worker
+    except ModelFileError as exc:
         raise StudyError(
-            f"{_where(source, 'encounters', 'model')} = {model!r}; allowed {', '.join(MODELS)} or the "
-            "path of an MIT LL uncorrelated model file"
-        )
+            f"{_where(source, 'encounters', 'model')} = {model!r}: {one_line(exc)}; allowed {', '.join(MODELS)} "
+            "or the path of an MIT LL uncorrelated model file"
+        ) from None
     cls = enc.get("airspace_class")
     if cls is not None and cls not in AIRSPACE_CLASSES:
         raise StudyError(

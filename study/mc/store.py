@@ -24,8 +24,14 @@ One writer. ``ResultStore`` takes an exclusive ``flock`` on the file before it c
 and may read while a study runs. A store in a folder that cannot be written (read-only media) is read without
 creating any file beside it (SQLite's ``immutable`` mode).
 
-Code identity. Every run records ``study.identity.code_identity()``; ``initialise`` refuses to resume a store
-whose runs came from other code unless ``allow_other_code``.
+Code and input identity. Every run records ``study.identity.code_identity()``, and the store records the digest of
+every file the study reads (``study.identity.input_digests``: base scenario, encounter table, model file, sensor
+profiles) in ``inputs``; ``initialise`` refuses to resume a store whose runs came from other code, or whose inputs
+have changed since, naming what differed, unless ``allow_other_code`` (``--allow-changed-inputs``).
+
+Only its own files. A new store is marked with ``APPLICATION_ID`` (``PRAGMA application_id``); an existing SQLite
+database that is not a results file (another application id, or tables of its own) is refused before anything is
+written to it.
 """
 
 from __future__ import annotations
@@ -45,13 +51,14 @@ from typing import Any
 import pandas as pd
 
 from study.encounter.metrics import METRIC_COLUMNS  # main metrics kept as columns (name -> SQL type)
-from study.identity import code_identity, package_version
+from study.identity import changed_inputs, code_identity, input_digests, package_version
 
 SCHEMA_VERSION = 3  # 2: runs.code_identity; 3: runs.weight, runs.flux_weight_m_s, table encounter_tracks
 # Columns added after schema 1, given to an older store when a writer opens it (readers cope without them).
 ADDED_RUN_COLUMNS = {"code_identity": "TEXT", "weight": "REAL", "flux_weight_m_s": "REAL"}
 CHECKPOINT_EVERY_S = 60.0
 SQLITE_HEADER = b"SQLite format 3\x00"
+APPLICATION_ID = 0x53414131  # "SAA1": a results file of saa mc (PRAGMA application_id)
 
 _SCHEMA = f"""
 CREATE TABLE IF NOT EXISTS study (
@@ -95,7 +102,13 @@ CREATE TABLE IF NOT EXISTS encounter_tracks (
     encounter_index INTEGER PRIMARY KEY,
     track_json TEXT NOT NULL
 );
+CREATE TABLE IF NOT EXISTS inputs (
+    label TEXT PRIMARY KEY,
+    path TEXT NOT NULL,
+    sha256 TEXT NOT NULL
+);
 """
+OWN_TABLES = frozenset({"study", "arms", "runs", "encounter_tracks", "inputs"})
 
 
 class StoreError(RuntimeError):
@@ -117,6 +130,33 @@ def _check_is_store(path: Path) -> None:
     if head and head != SQLITE_HEADER:
         raise StoreError(
             f"{path}: not a results file (not SQLite); give the .sqlite written by saa mc, or a new file name"
+        )
+
+
+def _check_is_ours(path: Path) -> None:
+    """Refuse an SQLite database of another application before anything is written to it: another application id,
+    or tables that are not a results file's (an empty database, or one of an older saa mc, is fine)."""
+    if not path.is_file() or path.stat().st_size == 0:
+        return
+    uri = f"file:{urllib.parse.quote(str(path.resolve()))}?mode=ro"
+    try:
+        conn = sqlite3.connect(uri, uri=True, timeout=60.0)
+        try:
+            app_id = int(conn.execute("PRAGMA application_id").fetchone()[0])
+            tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+        finally:
+            conn.close()
+    except sqlite3.DatabaseError as exc:
+        raise StoreError(
+            f"{path}: not a usable results file ({exc}); give the .sqlite written by saa mc, or a new file name"
+        ) from None
+    tables = {t for t in tables if not t.startswith("sqlite_")}
+    foreign = sorted(tables - OWN_TABLES)
+    if app_id not in (0, APPLICATION_ID) or foreign or (tables and not {"study", "arms", "runs"} <= tables):
+        what = f"application id {app_id:#x}" if app_id not in (0, APPLICATION_ID) else f"tables {sorted(tables)}"
+        raise StoreError(
+            f"{path}: an SQLite database of another application ({what}), not a results file of saa mc; "
+            "it is left as it is: choose a new --out file"
         )
 
 
@@ -144,6 +184,7 @@ def connect(path: str | Path) -> sqlite3.Connection:
     """Open (creating) a results file in WAL mode with the schema in place (no lock: ``ResultStore`` takes it)."""
     conn = sqlite3.connect(str(path), timeout=60.0, isolation_level=None)  # autocommit; explicit BEGIN
     try:
+        conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
         conn.execute("PRAGMA journal_mode = WAL")
         conn.execute("PRAGMA synchronous = NORMAL")
         conn.execute("PRAGMA foreign_keys = ON")
@@ -204,6 +245,7 @@ class ResultStore:
             _check_is_store(self.path)
         self._lock_fd = _lock(self.path)
         try:
+            _check_is_ours(self.path)  # under the lock: nobody else creates it meanwhile
             self.conn = connect(self.path)
         except BaseException:
             os.close(self._lock_fd)
@@ -282,6 +324,7 @@ class ResultStore:
                     f"{code_identity()}; resuming would mix them: use a new --out, or pass "
                     "--allow-other-code"
                 )
+            self._check_inputs(study, allow_other_code)
             return
         self.conn.execute("BEGIN IMMEDIATE")
         try:
@@ -303,10 +346,41 @@ class ResultStore:
                 "INSERT INTO arms (arm_id, name, saa_enabled, overrides_json) VALUES (?, ?, ?, ?)",
                 [(a["arm_id"], a["name"], int(a["saa_enabled"]), _json(a["overrides"])) for a in study.arms],
             )
+            self._record_inputs(input_digests(study))
             self.conn.execute("COMMIT")
         except BaseException:
             self.conn.execute("ROLLBACK")
             raise
+
+    def stored_inputs(self) -> dict[str, tuple[str, str]]:
+        """The recorded ``study.identity.input_digests`` of the study's inputs."""
+        return {r[0]: (r[1], r[2]) for r in self.conn.execute("SELECT label, path, sha256 FROM inputs")}
+
+    def _record_inputs(self, digests: dict[str, tuple[str, str]]) -> None:
+        self.conn.execute("DELETE FROM inputs")
+        self.conn.executemany(
+            "INSERT INTO inputs (label, path, sha256) VALUES (?, ?, ?)", [(k, p, h) for k, (p, h) in digests.items()]
+        )
+
+    def _check_inputs(self, study, allow_changed: bool) -> None:
+        """On resume: the files the study reads must hold the bytes they held when the store was created (a store
+        of an older saa mc recorded none: it counts as changed)."""
+        now, stored = input_digests(study), self.stored_inputs()
+        changed = changed_inputs(stored, now) if stored or not now else ["its inputs were not recorded (older store)"]
+        if changed and not allow_changed:
+            raise StoreError(
+                f"{self.path}: the inputs of {study.source} differ from those its runs were flown with: "
+                f"{'; '.join(changed)}; resuming would mix them: use a new --out, restore the files, or pass "
+                "--allow-changed-inputs"
+            )
+        if changed:  # accepted: the store now records what the next runs read
+            self.conn.execute("BEGIN IMMEDIATE")
+            try:
+                self._record_inputs(now)
+                self.conn.execute("COMMIT")
+            except BaseException:
+                self.conn.execute("ROLLBACK")
+                raise
 
     def arms(self) -> list[dict[str, Any]]:
         rows = self.conn.execute("SELECT arm_id, name, saa_enabled, overrides_json FROM arms ORDER BY arm_id")

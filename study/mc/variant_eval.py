@@ -1,7 +1,9 @@
 """The method variants judged on MIT LL weighted encounters with realistic sensing (issue 14, item 3).
 
-    python -m study.mc.variant_eval study/studies/variant-eval.toml --out eval.csv [--n N] [--start I]
-    python -m study.mc.variant_eval eval.csv [more.csv ...]     # the tables again, from (partial) results
+    saa variant-eval study/studies/variant-eval.toml --out eval.csv [--n N] [--start I]
+    saa variant-eval eval.csv [more.csv ...]     # the tables again, from (partial) results
+
+(``python -m study.mc.variant_eval`` is the same command.)
 
 The study file is an encounter-set study (``study.mc.encounter_set``: ``[encounters]``, ``[host]``, ``[[arm]]``)
 whose arms may also carry ``options = {...}``, the avoidance logic's constructor options (a variant's parameters:
@@ -35,7 +37,6 @@ An *induced NMAC* is an NMAC on an encounter whose unequipped flight had none.
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import time
@@ -53,14 +54,16 @@ from study.encounter.metrics import (
     planned_path_deviation_m,
 )
 from study.errors import SAAStudyError
+from study.mc.encounter_set import RESULT_COLUMNS as RUNNER_COLUMNS
 from study.mc.encounter_set import (
     EncounterStudy,
     EncounterStudyError,
     encounter_scenario,
     encounters_of,
-    load_study,
 )
+from study.mc.encounter_set import read_results as read_runner_results
 from study.mc.stats import BOOTSTRAP_REPLICATES, effective_sample_size, weighted_paired_summary
+from study.outputs import write_output
 
 VIEW_LEAD_S = 10.0
 OFF_PATH_M = 15.0
@@ -147,8 +150,9 @@ def fly(
             except SAAStudyError as exc:
                 row.update(outcome="error", failed=True, error=str(exc)[:200])
             rows.append(row)
-        if out is not None:
-            pd.DataFrame(rows).to_csv(out, index=False)
+        if out is not None:  # whole or not at all (study.outputs)
+            frame = pd.DataFrame(rows)
+            write_output(out, lambda tmp, frame=frame: frame.to_csv(tmp, index=False), "results CSV")
         print(f"{j + 1}/{len(encounters)} encounters, {time.perf_counter() - t0:.0f} s", file=log, flush=True)
     return pd.DataFrame(rows)
 
@@ -262,32 +266,15 @@ def markdown(table: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m study.mc.variant_eval", description=__doc__.split("\n")[0])
-    ap.add_argument("study", nargs="+", help="a study file (.toml), or results CSVs to tabulate again")
-    ap.add_argument("--out", help="results CSV (one row per encounter and arm)")
-    ap.add_argument("--n", type=int, default=None, help="encounters (default: the study file's n)")
-    ap.add_argument("--start", type=int, default=0, help="first encounter index (to split a study across jobs)")
-    args = ap.parse_args(argv)
-    try:
-        if args.study[0].endswith(".csv"):
-            try:
-                results = pd.concat([pd.read_csv(p) for p in args.study], ignore_index=True)
-            except OSError as exc:
-                raise EncounterStudyError(f"cannot read results ({exc.strerror})") from None
-        else:
-            if not args.out:
-                raise EncounterStudyError("--out is required to fly a study")
-            study = load_study(args.study[0])
-            n = study.n if args.n is None else args.n
-            results = fly(study, arm_options(args.study[0]), args.start, n, Path(args.out))
-        for subset in ("all", "view_10s", "fov_10s"):
-            print(f"\n{subset}:\n" + markdown(evaluate(results, subset)))
-    except SAAStudyError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    return 0
+RESULT_COLUMNS = {**RUNNER_COLUMNS, "maneuvered": "flag", "near_2x": "flag"}
 
 
-if __name__ == "__main__":
-    sys.exit(main())
+def read_results(paths: list[str | Path]) -> pd.DataFrame:
+    """Results CSVs of ``fly``, checked column by column (``study.mc.encounter_set.read_results``)."""
+    return read_runner_results(paths, RESULT_COLUMNS)
+
+
+if __name__ == "__main__":  # the old entry point: the same as ``saa variant-eval`` (study/cli/variant_eval.py)
+    from study.cli import main
+
+    sys.exit(main(["variant-eval", *sys.argv[1:]]))

@@ -21,16 +21,21 @@ selects it with ``[sensor] profile = "<name>"`` and ``background = "blue_sky" | 
                          contrast-weighted area x = (span / R fx) (height / R fx) |C(R)| (px^2): an unresolved
                          target's integrated signal, which is what a small-target detector sees
 
-Every number is checked on reading; a bad one is a one-line error naming the file and field.
+Every number is checked on reading; a bad one is a one-line error naming the file and field. A profile is chosen
+by name from the registry of the files in ``PROFILE_DIR`` (``profile_names``), as an aircraft is from
+``study.world.flight.aircraft_registry``: a name is never a path.
 """
 
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
+
+from study.errors import SAAStudyError
 
 PROFILE_DIR = Path(__file__).resolve().parent / "profiles"
 BACKGROUNDS = ("blue_sky", "clutter")
@@ -38,6 +43,28 @@ KOSCHMIEDER = 3.912  # -ln(0.02): meteorological visibility is where contrast fa
 
 FALSE_TRACK_RULES = ("upper", "point")  # which rate the thresholds keep within the budget (sensor_fit)
 TARGET_SHAPES = ("ellipse", "faithful")  # the target the calibration drew (study.world.sensing.calibration.calibrate)
+NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
+
+
+class SensorProfileError(SAAStudyError, ValueError):
+    """A profile name that is not in the registry, or a profile file that does not follow the layout (names the
+    file and the field)."""
+
+
+def profile_names() -> tuple[str, ...]:
+    """The registry: every profile shipped in ``PROFILE_DIR``."""
+    return tuple(sorted(p.stem for p in PROFILE_DIR.glob("*.toml") if NAME_PATTERN.fullmatch(p.stem)))
+
+
+def profile_path(name: str) -> Path:
+    """The file of a registered profile; ``SensorProfileError`` for anything else (paths, unknown names)."""
+    known = profile_names()
+    if not isinstance(name, str) or not NAME_PATTERN.fullmatch(name) or name not in known:
+        raise SensorProfileError(
+            f"sensor profile {name!r} not found in {PROFILE_DIR}; known: {', '.join(known) or 'none'} (a name of "
+            "the registry, not a path)"
+        )
+    return PROFILE_DIR / f"{name}.toml"
 
 
 @dataclass(frozen=True)
@@ -131,23 +158,41 @@ class SensorProfile:
 def _number(path: str, field: str, value, lo: float, hi: float) -> float:
     ok = isinstance(value, int | float) and not isinstance(value, bool) and lo <= value <= hi
     if not ok:
-        raise ValueError(f"{path}: {field} must be a number in [{lo:g}, {hi:g}], got {value!r}")
+        raise SensorProfileError(f"{path}: {field} must be a number in [{lo:g}, {hi:g}], got {value!r}")
     return float(value)
 
 
+def _table(path: str, field: str, value, required: bool = True) -> dict:
+    if value is None and not required:
+        return {}
+    if not isinstance(value, dict):
+        what = "missing" if value is None else f"must be a table, got {value!r}"
+        raise SensorProfileError(f"{path}: [{field}] {what}")
+    return value
+
+
+def _text(path: str, field: str, value, default: str) -> str:
+    if value is None:
+        return default
+    if not isinstance(value, str):
+        raise SensorProfileError(f"{path}: {field} must be a string, got {value!r}")
+    return value
+
+
 def parse_profile(data: dict, path: str) -> SensorProfile:
-    try:
-        head = data["profile"]
-        fth = data["false_tracks_per_hour"]
-        classes_table = data["class"]
-    except KeyError as exc:
-        raise ValueError(f"{path}: missing table [{exc.args[0]}]") from None
+    head = _table(path, "profile", data.get("profile"))
+    fth = _table(path, "false_tracks_per_hour", data.get("false_tracks_per_hour"))
+    classes_table = _table(path, "class", data.get("class"))
+    for key in ("threshold", "persistence", "false_tracks_measured"):
+        _table(path, key, data.get(key), required=False)
     classes = []
     for cname, table in classes_table.items():
+        table = _table(path, f"class.{cname}", table)
         p50, scale = {}, {}
         for bg in BACKGROUNDS:
             if bg not in table:
-                raise ValueError(f"{path}: class.{cname}.{bg} missing (backgrounds: {', '.join(BACKGROUNDS)})")
+                raise SensorProfileError(f"{path}: class.{cname}.{bg} missing (backgrounds: {', '.join(BACKGROUNDS)})")
+            _table(path, f"class.{cname}.{bg}", table[bg])
             p50[bg] = _number(path, f"class.{cname}.{bg}.p50", table[bg].get("p50"), 1e-6, 1e6)
             scale[bg] = _number(path, f"class.{cname}.{bg}.scale", table[bg].get("scale"), 1e-3, 100.0)
         classes.append(
@@ -161,10 +206,10 @@ def parse_profile(data: dict, path: str) -> SensorProfile:
             )
         )
     if not classes:
-        raise ValueError(f"{path}: at least one [class.<name>] table is required")
+        raise SensorProfileError(f"{path}: at least one [class.<name>] table is required")
     g = head.get
     return SensorProfile(
-        name=str(g("name", Path(path).stem)),
+        name=_text(path, "profile.name", g("name"), Path(path).stem),
         fx_px=_number(path, "profile.fx_px", g("fx_px"), 1.0, 1e6),
         visibility_m=_number(path, "profile.visibility_m", g("visibility_m"), 100.0, 1e7),
         markov_persistence=_number(path, "profile.markov_persistence", g("markov_persistence"), 0.0, 0.999),
@@ -196,7 +241,7 @@ def parse_profile(data: dict, path: str) -> SensorProfile:
             if bg in BACKGROUNDS
         },
         false_track_rule=_choice(path, "profile.false_track_rule", g("false_track_rule", "point"), FALSE_TRACK_RULES),
-        regenerate=str(g("regenerate", "")),
+        regenerate=_text(path, "profile.regenerate", g("regenerate"), ""),
         shape=_choice(path, "profile.shape", g("shape", "ellipse"), TARGET_SHAPES),
         false_tracks_measured={
             bg: _measurement(path, bg, table) for bg, table in data.get("false_tracks_measured", {}).items()
@@ -205,18 +250,18 @@ def parse_profile(data: dict, path: str) -> SensorProfile:
 
 
 def _choice(path: str, field: str, value, allowed: tuple[str, ...]) -> str:
-    if value not in allowed:
-        raise ValueError(f"{path}: {field} = {value!r}; allowed {', '.join(allowed)}")
+    if not isinstance(value, str) or value not in allowed:
+        raise SensorProfileError(f"{path}: {field} = {value!r}; allowed {', '.join(allowed)}")
     return value
 
 
 def _measurement(path: str, bg: str, table) -> FalseTrackMeasurement:
     if bg not in BACKGROUNDS or not isinstance(table, dict):
-        raise ValueError(f"{path}: false_tracks_measured.{bg} must be a table, one of {', '.join(BACKGROUNDS)}")
+        raise SensorProfileError(f"{path}: false_tracks_measured.{bg} must be a table, one of {', '.join(BACKGROUNDS)}")
     f = f"false_tracks_measured.{bg}"
     taus, counts = table.get("ladder_tau", []), table.get("ladder_onsets", [])
     if not isinstance(taus, list) or not isinstance(counts, list) or len(taus) != len(counts):
-        raise ValueError(f"{path}: {f}.ladder_tau and ladder_onsets must be lists of the same length")
+        raise SensorProfileError(f"{path}: {f}.ladder_tau and ladder_onsets must be lists of the same length")
     return FalseTrackMeasurement(
         frames=int(_number(path, f"{f}.frames", table.get("frames"), 1, 1e12)),
         exposure_h=_number(path, f"{f}.exposure_h", table.get("exposure_h"), 1e-9, 1e9),
@@ -234,9 +279,9 @@ def _pooled(path: str, f: str, table: dict, rungs: int) -> dict:
         return {}
     files, own = table["pooled_files"], table.get("own_ladder_onsets")
     if not isinstance(files, list) or not all(isinstance(p, str) for p in files):
-        raise ValueError(f"{path}: {f}.pooled_files must be a list of file names")
+        raise SensorProfileError(f"{path}: {f}.pooled_files must be a list of file names")
     if not isinstance(own, list) or len(own) != rungs:
-        raise ValueError(f"{path}: {f}.own_ladder_onsets must be a list as long as ladder_tau ({rungs})")
+        raise SensorProfileError(f"{path}: {f}.own_ladder_onsets must be a list as long as ladder_tau ({rungs})")
     return {
         "pooled_files": tuple(files),
         "pooled_chunks": int(_number(path, f"{f}.pooled_chunks", table.get("pooled_chunks"), 1, 1e9)),
@@ -248,15 +293,11 @@ def _pooled(path: str, f: str, table: dict, rungs: int) -> dict:
 
 @lru_cache(maxsize=16)
 def load_profile(name: str) -> SensorProfile:
-    """The profile ``study/world/sensing/profiles/<name>.toml`` (cached: Monte Carlo studies read it for every
+    """The registered profile ``name`` (``profile_path``; cached: Monte Carlo studies read it for every
     encounter)."""
-    path = PROFILE_DIR / f"{name}.toml"
-    if not path.is_file():
-        known = sorted(p.stem for p in PROFILE_DIR.glob("*.toml"))
-        raise ValueError(f"sensor profile {name!r} not found in {PROFILE_DIR}; known: {', '.join(known) or 'none'}")
-    with path.open("rb") as fh:
-        try:
-            data = tomllib.load(fh)
-        except tomllib.TOMLDecodeError as exc:
-            raise ValueError(f"{path}: {exc}") from None
+    path = profile_path(name)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise SensorProfileError(f"{path}: cannot read the profile ({exc})") from None
     return parse_profile(data, str(path))
