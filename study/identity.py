@@ -100,6 +100,14 @@ def study_inputs(study) -> dict[str, Path]:
     return files
 
 
+def scenario_inputs(scenario) -> list[Path]:
+    """The files one scenario reads: its file and its sensor profile (for a command's output checks)."""
+    from study.world.sensing.sensor_profile import profile_path
+
+    profile = scenario.sensor.profile
+    return [Path(scenario.source), *([profile_path(profile)] if profile else [])]
+
+
 def input_digests(study) -> dict[str, tuple[str, str]]:
     """``label -> (path, sha256)`` of every file of ``study_inputs``: ``--resume`` compares the digests."""
     return {label: (str(path), file_digest(path)) for label, path in study_inputs(study).items()}

@@ -9,7 +9,7 @@ def test_every_subcommand_is_registered():
     parser = build_parser()
     text = parser.format_help()
     for name in COMMANDS:
-        assert name in text
+        assert name.replace("_", "-") in text
 
 
 def test_saa_help_runs_as_a_program():

@@ -17,14 +17,18 @@ def _run(args) -> int:
     from study.cli.run import format_summary
     from study.encounter.engine import run_encounter
     from study.encounter.scenario import load_scenario
-    from study.outputs import check_output, safe_name, write_report
+    from study.identity import scenario_inputs
+    from study.outputs import plan_outputs, safe_name, write_report
 
     scenario = load_scenario(args.scenario)
-    check_output(args.out, [scenario.source], "--out folder", folder=True)
     name = safe_name(scenario.name, default="scenario")  # a name like "../../x" stays inside --out
     pdf, png_dir = args.out / f"{name}.pdf", args.out / name
-    check_output(pdf, [scenario.source], "report PDF")
-    check_output(png_dir, [scenario.source], "PNG folder", folder=True)
+    plan_outputs(
+        scenario_inputs(scenario),
+        {"--out folder": args.out, "report PDF": pdf, "PNG folder": png_dir},
+        folder=args.out,
+        folders=["--out folder", "PNG folder"],
+    )
     on, off = run_encounter(scenario, saa_enabled=True), run_encounter(scenario, saa_enabled=False)
     print(format_summary(scenario, on, off))
     paths = write_report(lambda p, d: write_encounter_report(on, off, p, png_dir=d), pdf, png_dir)

@@ -65,13 +65,11 @@ def _run(args) -> int:
         )
         return 2
     from study.mc.store import StoreError, require_runs, stored_identities, write_frame
-    from study.outputs import check_output
+    from study.outputs import plan_outputs
 
     try:
         require_runs(args.results)
-        for target, flag in ((args.csv, "--csv"), (args.parquet, "--parquet"), (args.encounters, "--encounters")):
-            if target:
-                check_output(target, [args.results, *(t for t in (args.csv, args.parquet) if t != target)], flag)
+        plan_outputs([args.results], {"--csv": args.csv, "--parquet": args.parquet, "--encounters": args.encounters})
         if args.encounters:
             n = _encounters(args.results, args.encounters)
             print(f"{args.encounters}: {n} encounters")
@@ -105,7 +103,7 @@ def _encounters(results: str, target: str) -> int:
     from study.encounter.track_file import write_encounters
     from study.mc.encounter_study import stored_encounters
     from study.mc.store import StoreError
-    from study.outputs import atomic_path
+    from study.outputs import write_output
 
     if Path(target).suffix.lower() not in (".csv", ".parquet"):
         raise StoreError(f"{target}: --encounters must end in .csv or .parquet")
@@ -115,8 +113,7 @@ def _encounters(results: str, target: str) -> int:
             f"{results}: not an encounter-set store (no stored tracks); --encounters needs a study "
             "with [encounters], e.g. study/studies/uncor.toml"
         )
-    with atomic_path(target) as tmp:
-        write_encounters([e for _, e in pairs], tmp, ids=[i for i, _ in pairs])
+    write_output(target, lambda tmp: write_encounters([e for _, e in pairs], tmp, ids=[i for i, _ in pairs]), "set")
     return len(pairs)
 
 

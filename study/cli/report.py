@@ -37,14 +37,14 @@ def _run(args) -> int:
         print("saa report: --worst must be >= 0", file=sys.stderr)
         return 2
     from study.mc.store import StoreError, require_runs, stored_identities
-    from study.outputs import check_output, write_report
+    from study.outputs import OutputError, plan_outputs, write_report
 
     try:
         require_runs(args.results)
-        check_output(args.out, [args.results], "-o PDF")
-        if args.png_dir is not None:
-            check_output(args.png_dir, [args.results], "--png-dir", folder=True)
-    except (FileNotFoundError, StoreError) as exc:
+        plan_outputs([args.results], {"-o PDF": args.out, "--png-dir": args.png_dir}, folders=["--png-dir"])
+        if args.stress:
+            _check_stress(args.results)
+    except (FileNotFoundError, StoreError, OutputError) as exc:
         print(f"saa report: {exc}", file=sys.stderr)
         return 2
     if args.arm is not None:
@@ -96,3 +96,20 @@ def _stress(args) -> int:
     )
     print(f"{args.out}: stress report ({len(paths) - 1} PNGs), worst encounter of {len(pairs)} arms re-flown")
     return 0
+
+
+def _check_stress(results) -> None:
+    """Before any re-flight: the store holds a stress study (its verdicts can be computed), else one line."""
+    from study.mc.store import StoreError, load_results, read_study
+    from study.mc.stress import axes_of, verdicts
+    from study.mc.studyfile import parse_study
+
+    stored = read_study(results)
+    try:
+        arms = parse_study(stored["source_path"], stored["study_toml"]).arms if stored else []
+        verdicts(load_results(results), axes_of(arms))
+    except (ValueError, KeyError) as exc:
+        raise StoreError(
+            f"{results}: not the results of a stress study ({str(exc).strip()}); --stress needs a store of "
+            "study/studies/stress.toml, or drop --stress for the study report"
+        ) from None

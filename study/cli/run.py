@@ -21,14 +21,18 @@ def register(sub) -> None:
 def _run(args) -> int:
     from study.encounter.engine import run_encounter
     from study.encounter.scenario import ScenarioError, load_scenario
-    from study.outputs import check_output
+    from study.identity import scenario_inputs
+    from study.outputs import OutputError, plan_outputs
 
     try:
         scenario = load_scenario(args.scenario)
         if args.report:
-            check_output(args.report, [scenario.source], "--report PDF")
-            check_output(args.report.with_suffix(""), [scenario.source], "PNG folder of --report", folder=True)
-    except ScenarioError as exc:
+            plan_outputs(
+                scenario_inputs(scenario),
+                {"--report PDF": args.report, "PNG folder of --report": args.report.with_suffix("")},
+                folders=["PNG folder of --report"],
+            )
+    except (ScenarioError, OutputError) as exc:
         print(f"saa run: {exc}", file=sys.stderr)
         return 2
     changes = {}

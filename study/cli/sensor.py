@@ -56,6 +56,11 @@ def register(sub) -> None:
     c.add_argument("--out", default=None, help="write here instead of study/world/sensing/profiles/<name>.toml")
     c.add_argument("--records", default=None, help="also save the approaches' per-frame records here (.npz)")
     c.add_argument(
+        "--replace",
+        action="store_true",
+        help="replace an existing profile of that name (every study that names it then flies the new one)",
+    )
+    c.add_argument(
         "--false-track-counts",
         nargs="+",
         default=[],
@@ -123,11 +128,18 @@ def _calibrate(args) -> int:
         if value < lo:
             print(f"saa sensor calibrate: {flag} must be >= {lo}, got {value}", file=sys.stderr)
             return 2
+    if args.workers > min(2, cores()):
+        print(f"saa sensor calibrate: --workers = {args.workers}: allowed 1..{min(2, cores())}", file=sys.stderr)
+        return 2
     if not args.false_tracks_per_hour > 0.0:
         print("saa sensor calibrate: --false-tracks-per-hour must be > 0", file=sys.stderr)
         return 2
     if not args.name.replace("_", "").replace("-", "").isalnum():
         print(f"saa sensor calibrate: --name must be letters, digits, - or _, got {args.name!r}", file=sys.stderr)
+        return 2
+    out, problem = _calibration_outputs(args, PROFILE_DIR)
+    if problem:
+        print(f"saa sensor calibrate: {problem}", file=sys.stderr)
         return 2
     fx = SensorParams().camera().fx_px
     command = regenerate_command(args)
@@ -152,20 +164,45 @@ def _calibrate(args) -> int:
     if args.shape == "faithful":
         description += "; faithful head-on silhouettes (Cessna 172S 3.89 m^2, Aerosonde-class UAV 0.118 m^2)"
     text = profile_toml(cal, args.name, command, description)
-    out = Path(args.out) if args.out else PROFILE_DIR / f"{args.name}.toml"
-    out.parent.mkdir(parents=True, exist_ok=True)
     import tomllib
 
+    from study.outputs import write_output
+
     parse_profile(tomllib.loads(text), str(out))  # what we write must read back
-    out.write_text(text)
+    write_output(out, lambda tmp: tmp.write_text(text), "sensor profile")
     print(f"wrote {out}")
     if args.records:
         import numpy as np
 
         arrays = {f"{c}.{b}.{f}": getattr(r, f) for (c, b), r in cal.records.items() for f in r.__annotations__}
-        np.savez_compressed(args.records, **arrays)
+        write_output(args.records, lambda tmp: np.savez_compressed(tmp, **arrays), "--records")
         print(f"wrote {args.records}")
     return 0
+
+
+def _calibration_outputs(args, profile_dir: Path) -> tuple[Path, str | None]:
+    """The profile file to write and the refusal, if any (before any approach is flown): never over the inputs
+    (further counts, the shipped profiles other than ``--name``), never over an existing profile without
+    ``--replace`` (every study naming it would silently fly the new one), ``--records`` not over the profile."""
+    from study.outputs import OutputError, plan_outputs
+
+    out = Path(args.out) if args.out else profile_dir / f"{args.name}.toml"
+    existing = [p for p in profile_dir.glob("*.toml") if p.resolve() != out.resolve() or not args.replace]
+    if out.exists() and not args.replace:
+        return out, f"{out}: the profile exists (studies fly it); pass --replace to replace it, or choose --name/--out"
+    if args.records and not args.records.endswith(".npz"):
+        return out, f"{args.records}: --records must end in .npz"
+    try:
+        plan_outputs([*args.false_track_counts, *existing], {"--out profile": out, "--records": args.records})
+    except OutputError as exc:
+        return out, str(exc)
+    return out, None
+
+
+def cores() -> int:
+    from study.cli.mc import cores as mc_cores
+
+    return mc_cores()
 
 
 def regenerate_command(args) -> str:
@@ -282,6 +319,14 @@ def _compare(args) -> int:
             with open(args.json, "a") as fh:
                 fh.write(json.dumps(dataclasses.asdict(pair)) + "\n")
 
+    from study.identity import scenario_inputs
+    from study.outputs import OutputError, plan_outputs
+
+    try:
+        plan_outputs(scenario_inputs(base), {"--json": args.json})  # appended to: never over an input
+    except OutputError as exc:
+        print(f"saa sensor compare: {exc}", file=sys.stderr)
+        return 2
     pairs = compare(base, args.encounters, args.seed, progress=progress)
     print(summary(pairs))
     return 0

@@ -135,12 +135,12 @@ def _arm(path: Path, k: int, a, base: Scenario, seen: set) -> Arm:
             raise EncounterStudyError(f"{where} {name!r} {key} must be a table, got {value!r}")
     bad = [k for k in overrides if k not in ARM_FIELDS]
     if bad:
-        raise EncounterStudyError(f"{where} {name!r}: override {bad[0]!r}; allowed {', '.join(ARM_FIELDS)}")
+        raise EncounterStudyError(f"{path}: [[arm]] {name!r}: override {bad[0]!r}; allowed {', '.join(ARM_FIELDS)}")
     arm = Arm(name, saa, tuple(sorted(overrides.items())))
     try:
         arm.apply(base)  # before the first flight: a bad value (e.g. an unknown sensor profile) fails here
     except (ValueError, TypeError) as exc:
-        raise EncounterStudyError(f"{where} {name!r}: {exc}") from None
+        raise EncounterStudyError(f"{path}: [[arm]] {name!r}: {exc}") from None
     seen.add(name)
     return arm
 
@@ -158,7 +158,9 @@ def load_study(path: str | Path) -> EncounterStudy:
     source = enc.get("source", "mitll-uncor")
     if source not in ("mitll-uncor", "table"):
         raise EncounterStudyError(f'{path}: [encounters] source = {source!r}; allowed "mitll-uncor", "table"')
-    n = integer_in(f"{path}: [encounters] n", enc.get("n", 100), 1, 10**6, error=EncounterStudyError)
+    n = enc.get("n", 100)
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 10**6:
+        raise EncounterStudyError(f"{path}: [encounters] n = {n!r}; allowed an integer 1-1000000")
     seed = integer_in(f"{path}: [encounters] seed", enc.get("seed", 1), 0, 2**63 - 1, error=EncounterStudyError)
     scenario = host.get("scenario", "paper-1-head-on")
     if not isinstance(scenario, str) or not scenario:

@@ -394,8 +394,8 @@ def parse_encounter_study(source: str, text: str, data: dict[str, Any] | None = 
         check_model(model)  # parsed now: a file that is not a model is refused here, not on every worker
     except ModelFileError as exc:
         raise StudyError(
-            f"{_where(source, 'encounters', 'model')} = {model!r}: {one_line(exc)}; allowed {', '.join(MODELS)} "
-            "or the path of an MIT LL uncorrelated model file"
+            f"{_where(source, 'encounters', 'model')} = {model!r}; allowed {', '.join(MODELS)} or the path of an "
+            f"MIT LL uncorrelated model file ({one_line(exc)})"
         ) from None
     cls = enc.get("airspace_class")
     if cls is not None and cls not in AIRSPACE_CLASSES:

@@ -725,20 +725,13 @@ def write_frame(
 ) -> None:
     """Write ``df`` to CSV and/or Parquet, each through a temporary file renamed into place; refuses (before
     writing anything) an output that is one of ``inputs`` or the other output."""
-    from study.outputs import atomic_path, check_output
+    from study.outputs import plan_outputs, write_output
 
-    inputs = list(inputs)
-    if csv is not None and parquet is not None:
-        check_output(parquet, [csv], "--parquet")
-    targets = [(t, kind) for t, kind in ((csv, "--csv"), (parquet, "--parquet")) if t is not None]
-    for target, kind in targets:
-        check_output(target, inputs, kind)
-    for target, kind in targets:
-        with atomic_path(target) as tmp:
-            if kind == "--csv":
-                df.to_csv(tmp, index=False)
-            else:
-                df.to_parquet(tmp, index=False)
+    outs = plan_outputs(inputs, {"--csv": csv, "--parquet": parquet})
+    if outs["--csv"] is not None:
+        write_output(outs["--csv"], lambda tmp: df.to_csv(tmp, index=False), "--csv export")
+    if outs["--parquet"] is not None:
+        write_output(outs["--parquet"], lambda tmp: df.to_parquet(tmp, index=False), "--parquet export")
 
 
 def wait_for_rows(path: str | Path, n: int, timeout_s: float) -> int:
