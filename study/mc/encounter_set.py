@@ -106,11 +106,12 @@ ARM_KEYS = ("name", "saa", "overrides", "options")  # options: the logic's (stud
 
 
 def _table(path: Path, name: str, value, allowed: tuple[str, ...]) -> dict:
+    label = name if name.startswith("[") else f"[{name}]"
     if not isinstance(value, dict):
-        raise EncounterStudyError(f"{path}: [{name}] must be a table (fields {', '.join(allowed)})")
+        raise EncounterStudyError(f"{path}: {label} must be a table (fields {', '.join(allowed)})")
     unknown = sorted(set(value) - set(allowed))
     if unknown:
-        raise EncounterStudyError(f"{path}: [{name}] unknown field(s) {unknown}; allowed {', '.join(allowed)}")
+        raise EncounterStudyError(f"{path}: {label} unknown field(s) {unknown}; allowed {', '.join(allowed)}")
     return value
 
 
@@ -123,7 +124,7 @@ def _read(path: Path) -> dict:
 
 
 def _arm(path: Path, k: int, a, base: Scenario, seen: set) -> Arm:
-    a = _table(path, f"[arm] #{k + 1}", a, ARM_KEYS)
+    a = _table(path, f"[[arm]] #{k + 1}", a, ARM_KEYS)
     name, saa, overrides = a.get("name"), a.get("saa", True), a.get("overrides", {})
     where = f"{path}: [[arm]] #{k + 1}"
     if not isinstance(name, str) or not name or name in seen:
