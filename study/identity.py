@@ -36,14 +36,18 @@ def package_version() -> str:
         return "unknown"
 
 
+def hashed_files() -> list[Path]:
+    """Every file the source hash covers, sorted."""
+    return sorted(
+        {p for folder, pattern in _HASHED for p in (ROOT / folder).rglob(pattern) if "__pycache__" not in p.parts}
+    )
+
+
 @functools.cache
 def source_hash() -> str:
     """SHA-256 (first 12 hex digits) over the relative path and bytes of every hashed source file, sorted."""
     digest = hashlib.sha256()
-    files = sorted(
-        {p for folder, pattern in _HASHED for p in (ROOT / folder).rglob(pattern) if "__pycache__" not in p.parts}
-    )
-    for path in files:
+    for path in hashed_files():
         digest.update(path.relative_to(ROOT).as_posix().encode() + b"\0")
         digest.update(path.read_bytes() + b"\0")
     return digest.hexdigest()[:12]

@@ -111,7 +111,9 @@ GEOMETRY_TOLERANCE_M = 1.0  # the design's miss distances against the track at t
 
 def _bad(path: Path, col: str, df: pd.DataFrame, good: np.ndarray, allowed: str) -> TrackFileError:
     row = int(np.flatnonzero(~good)[0])
-    return TrackFileError(f"{path}: column {col}, row {row + 2}: {df[col].iloc[row]!r}; allowed {allowed}")
+    value = df[col].iloc[row]
+    value = value.item() if hasattr(value, "item") else value  # 0.5, not np.float64(0.5)
+    return TrackFileError(f"{path}: column {col}, row {row + 2}: {value!r}; allowed {allowed}")
 
 
 def _check_columns(path: Path, df: pd.DataFrame, needed) -> None:
