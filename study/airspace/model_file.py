@@ -178,13 +178,13 @@ def read_model(path: str | Path) -> EncounterModelFile:
             bounds.append(None)
             continue
         edges = _numbers(path, "boundaries", [line])
-        if edges.size != initial.cardinality[i] + 1 or np.any(np.diff(edges) <= 0):
+        if edges.size != initial.cardinality[i] + 1 or not np.all(np.isfinite(edges) & np.r_[True, np.diff(edges) > 0]):
             raise ModelFileError(
                 f"{path}: section boundaries: {initial.labels[i]!r} needs {initial.cardinality[i] + 1} increasing "
                 f"edges, got {edges.tolist()}"
             )
         bounds.append(edges)
     rates = _numbers(path, "resample_rates", sec["resample_rates"])
-    if rates.size != n_init or np.any((rates < 0) | (rates > 1)):
+    if rates.size != n_init or not np.all((rates >= 0) & (rates <= 1)):  # NaN is no probability
         raise ModelFileError(f"{path}: section resample_rates: need {n_init} probabilities in [0, 1]")
     return EncounterModelFile(path, initial, transition, tuple(bounds), rates, tuple(temporal))

@@ -53,6 +53,7 @@ from study.airspace.model_file import ModelFileError
 from study.airspace.pairing import Encounter, PairingDesign, pair
 from study.airspace.uncor import AIRSPACE_CLASSES, MODELS, Conditioning, UncorrelatedModel, check_model
 from study.checks import integer_in, one_line, real_in
+from study.encounter import schema
 from study.encounter.engine import run_encounter
 from study.encounter.scenario import Scenario, load_scenario
 from study.encounter.track_file import read_encounters
@@ -99,6 +100,11 @@ class EncounterStudy:
     table: Path | None = None
 
 
+SCENARIO_CHECKS = {  # the overrides that are fields of the scenario, with their schema (the camera's: SensorParams)
+    "turn_mode": schema.AUTOPILOT["turn_mode"],
+    "roll_compensation": schema.PIPELINE["roll_compensation"],
+    "logic": schema.PIPELINE["logic"],
+}
 TOP_LEVEL = ("encounters", "host", "arm")
 ENCOUNTERS_KEYS = ("source", "model", "airspace_class", "n", "seed", "table")
 HOST_KEYS = ("scenario", "airspeed_m_s", "altitude_m")
@@ -139,8 +145,13 @@ def _arm(path: Path, k: int, a, base: Scenario, seen: set) -> Arm:
         raise EncounterStudyError(f"{path}: [[arm]] {name!r}: override {bad[0]!r}; allowed {', '.join(ARM_FIELDS)}")
     arm = Arm(name, saa, tuple(sorted(overrides.items())))
     try:
+        for key, value in overrides.items():  # the scenario's own fields: dataclasses.replace checks nothing
+            if key in SCENARIO_CHECKS:
+                SCENARIO_CHECKS[key].parse(f"{path}: [[arm]] {name!r} overrides", key, value)
         arm.apply(base)  # before the first flight: a bad value (e.g. an unknown sensor profile) fails here
-    except (ValueError, TypeError) as exc:
+    except EncounterStudyError:
+        raise
+    except (ValueError, TypeError, SAAStudyError) as exc:
         raise EncounterStudyError(f"{path}: [[arm]] {name!r}: {exc}") from None
     seen.add(name)
     return arm

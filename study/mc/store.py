@@ -244,11 +244,15 @@ class ResultStore:
         if self.path.exists() and self.path.is_file():
             _check_is_store(self.path)
         self._lock_fd = _lock(self.path)
+        sidecars = [Path(f"{self.path}{s}") for s in ("-wal", "-shm", "-journal")]
+        had = {p for p in sidecars if p.exists()}
         try:
             _check_is_ours(self.path)  # under the lock: nobody else creates it meanwhile
             self.conn = connect(self.path)
         except BaseException:
             os.close(self._lock_fd)
+            for p in set(sidecars) - had:  # a refused file is left as it was: no -wal or -shm beside it
+                p.unlink(missing_ok=True)
             raise
         self._last_checkpoint = time.monotonic()
 

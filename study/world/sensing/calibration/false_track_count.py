@@ -68,6 +68,8 @@ def read_counts(path: Path) -> list[tuple[int, dict]]:
             }
         except (ValueError, KeyError, TypeError) as exc:
             raise ValueError(f"{where}: not a chunk line of this tool ({exc})") from None
+        if min(row["seed"], row["chunk"]) < 0 or not 1 <= row["frames"] <= 10**12:  # a seed names a stream >= 0
+            raise ValueError(f"{where}: seed and chunk must be integers >= 0, frames 1 .. 1e12")
         if row["background"] not in BACKGROUNDS:
             raise ValueError(f"{where}: background {row['background']!r} must be one of {', '.join(BACKGROUNDS)}")
         if len(row["taus"]) != len(TAU_LADDER) or not np.allclose(row["taus"], TAU_LADDER, rtol=0.0, atol=1e-9):
