@@ -344,11 +344,30 @@ def test_no_output_can_destroy_an_input_every_trick(command, world, stubbed):
     run_probes(command, world, full=True)
 
 
+PATH_NAMES = ("../../etc/passwd", "/etc/passwd", "realistic/../faithful")
+
+
+def name_probes(command, world):
+    """A name option given a path: a profile, an arm, a profile to write are names of a registry, never paths."""
+    d, _, base = world
+    for name in DOORS[command]["names"]:
+        if name in ("--scheduler", "--flight"):  # an address; code the user names to run
+            continue
+        for value in PATH_NAMES:
+            if command == "sensor show":  # its name is the positional
+                argv = ["sensor", "show", value]
+            else:
+                argv = with_flag([*command.split(), *base[command]], name, value)
+            yield f"{command} {name} {value}", argv
+
+
 def run_probes(command, world, full):
     d = world[0]
     counts, problems = counter(), []
     for label, argv, refuse in output_probes(command, world, full):
         probe(argv, d, refuse, counts, problems, label)
+    for label, argv in name_probes(command, world):
+        probe(argv, d, True, counts, problems, label)
     for label, argv in number_probes(command, world):
         probe(argv, d, False, counts, problems, label)
     if not DOORS[command]["out"] and not DOORS[command]["outdir"]:
@@ -471,15 +490,20 @@ def write_text(path):
     return lambda text: path.write_text(text, encoding="latin-1" if isinstance(text, str) else None)
 
 
-def free_text(label: str) -> bool:
-    return label.rsplit(".", 1)[-1] in ("description", "provenance", "regenerate", "name", "shape_note")
-
-
 def numeric_damage(label: str) -> bool:
-    return label.split()[0] in ("NaN", "wrong") and not free_text(label)
+    return label.split()[0] in ("NaN", "wrong", "unknown")
+
+
+@pytest.mark.slow
+def test_sensor_profiles_every_field(tmp_path, monkeypatch):
+    sensor_profiles(tmp_path, monkeypatch, limit=None)
 
 
 def test_sensor_profiles_field_by_field(tmp_path, monkeypatch):
+    sensor_profiles(tmp_path, monkeypatch, limit=60)
+
+
+def sensor_profiles(tmp_path, monkeypatch, limit):
     import study.world.sensing.sensor_profile as sp
     from study.world.sensing.sensor_profile import PROFILE_DIR, SensorProfileError
 
@@ -493,7 +517,7 @@ def test_sensor_profiles_field_by_field(tmp_path, monkeypatch):
             sp.load_profile.cache_clear()
             return sp.load_profile(p.stem)  # the registry's reader, over a folder holding the mutant
 
-        mutants = [(label, tomli_w.dumps(m)) for label, m in toml_mutants(doc, limit=60)]
+        mutants = [(label, tomli_w.dumps(m)) for label, m in toml_mutants(doc, limit=limit)]
         mutants += [(label, t) for label, t in whole_file_mutants(shipped.read_text())]
         fuzz_loader(
             "profile",
@@ -511,13 +535,22 @@ def test_sensor_profiles_field_by_field(tmp_path, monkeypatch):
 
 
 def test_serial_studies_field_by_field(tmp_path):
+    serial_studies(tmp_path, files=2, arms=3)
+
+
+@pytest.mark.slow
+def test_serial_studies_every_file_every_arm(tmp_path):
+    serial_studies(tmp_path, files=None, arms=None)
+
+
+def serial_studies(tmp_path, files, arms):
     from study.mc.encounter_set import EncounterStudyError, load_study
 
     counts, problems = counter(), []
-    for shipped in sorted((ROOT / "study" / "studies").glob("variant-eval*.toml"))[:2]:
+    for shipped in sorted((ROOT / "study" / "studies").glob("variant-eval*.toml"))[:files]:
         path = tmp_path / shipped.name
         doc = tomllib.loads(shipped.read_text())
-        doc["arm"] = doc["arm"][:3]
+        doc["arm"] = doc["arm"][:arms]
         mutants = [(label, tomli_w.dumps(m)) for label, m in toml_mutants(doc)]
         mutants += list(whole_file_mutants(shipped.read_text()))
         fuzz_loader(

@@ -113,5 +113,6 @@ def test_every_mutant_loads_or_is_refused_in_one_line_naming_file_and_field(name
         except Exception as exc:  # anything else reaches the user as a traceback
             problems.append(f"{label}: {type(exc).__name__}: {exc}")
         assert sorted(p.name for p in tmp_path.iterdir()) == [name], f"{label} wrote files"
+    print(f"FUZZ {name}: {sum(counts.values())} probes, {len(problems)} tracebacks or unhelpful refusals, 0 data lost")
     assert not problems, f"{len(problems)} of {sum(counts.values())} mutants:\n" + "\n".join(problems[:40])
     assert counts["refused"] > 0.5 * sum(counts.values())  # the damage is real: most mutants must be refused

@@ -52,7 +52,7 @@ import pandas as pd
 from study.airspace.model_file import ModelFileError
 from study.airspace.pairing import Encounter, PairingDesign, pair
 from study.airspace.uncor import AIRSPACE_CLASSES, MODELS, Conditioning, UncorrelatedModel, check_model
-from study.checks import integer_in, one_line, real_in
+from study.checks import integer_in, is_finite_real, one_line, real_in
 from study.encounter import schema
 from study.encounter.engine import run_encounter
 from study.encounter.scenario import Scenario, load_scenario
@@ -148,13 +148,25 @@ def _arm(path: Path, k: int, a, base: Scenario, seen: set) -> Arm:
         for key, value in overrides.items():  # the scenario's own fields: dataclasses.replace checks nothing
             if key in SCENARIO_CHECKS:
                 SCENARIO_CHECKS[key].parse(f"{path}: [[arm]] {name!r} overrides", key, value)
-        arm.apply(base)  # before the first flight: a bad value (e.g. an unknown sensor profile) fails here
+        flown = arm.apply(base)  # before the first flight: a bad value (e.g. an unknown sensor profile) fails here
+        _check_options(f"{path}: [[arm]] {name!r} options", a.get("options", {}), flown)
     except EncounterStudyError:
         raise
     except (ValueError, TypeError, SAAStudyError) as exc:
         raise EncounterStudyError(f"{path}: [[arm]] {name!r}: {exc}") from None
     seen.add(name)
     return arm
+
+
+def _check_options(where: str, options: dict, scenario: Scenario) -> None:
+    """An arm's logic options (``study.mc.variant_eval``): plain finite values, taken by the logic's constructor."""
+    from study.encounter.engine import make_logic
+
+    for key, value in options.items():
+        if not (isinstance(value, bool | str) or is_finite_real(value)):
+            raise EncounterStudyError(f"{where} {key} = {value!r}; allowed a finite number, true/false or a name")
+    if options:
+        make_logic(scenario, scenario.sensor.camera(), options)  # its constructor's checks, now
 
 
 def _real(path: Path, where: str, value, low: float, high: float) -> float:

@@ -179,20 +179,53 @@ def _text(path: str, field: str, value, default: str) -> str:
     return value
 
 
+PROFILE_KEYS = (  # [profile]: a typo of an optional number would otherwise fly its default
+    "name",
+    "description",
+    "source",
+    "generated_utc",
+    "regenerate",
+    "shape",
+    "fx_px",
+    "visibility_m",
+    "markov_persistence",
+    "acquisition_frames",
+    "false_track_mean_duration_s",
+    "false_track_speed_px_s",
+    "dropout_burst_rate_hz",
+    "dropout_burst_mean_s",
+    "false_track_budget_per_hour",
+    "false_track_rule",
+)
+TABLES = ("profile", "persistence", "false_tracks_per_hour", "false_tracks_measured", "threshold", "class")
+
+
+def _known(path: str, where: str, table: dict, allowed: tuple[str, ...]) -> None:
+    unknown = sorted(set(table) - set(allowed))
+    if unknown:
+        raise SensorProfileError(f"{path}: {where} unknown field(s) {unknown}; allowed {', '.join(allowed)}")
+
+
 def parse_profile(data: dict, path: str) -> SensorProfile:
+    _known(path, "<top level>", data, TABLES)
     head = _table(path, "profile", data.get("profile"))
+    _known(path, "[profile]", head, PROFILE_KEYS)
+    for key in ("description", "source", "generated_utc"):
+        _text(path, f"profile.{key}", head.get(key), "")
     fth = _table(path, "false_tracks_per_hour", data.get("false_tracks_per_hour"))
     classes_table = _table(path, "class", data.get("class"))
+    _known(path, "[false_tracks_per_hour]", fth, BACKGROUNDS)
     for key in ("threshold", "persistence", "false_tracks_measured"):
-        _table(path, key, data.get(key), required=False)
+        _known(path, f"[{key}]", _table(path, key, data.get(key), required=False), BACKGROUNDS)
     classes = []
     for cname, table in classes_table.items():
         table = _table(path, f"class.{cname}", table)
+        _known(path, f"[class.{cname}]", table, ("span_m", "height_m", "contrast", *BACKGROUNDS))
         p50, scale = {}, {}
         for bg in BACKGROUNDS:
             if bg not in table:
                 raise SensorProfileError(f"{path}: class.{cname}.{bg} missing (backgrounds: {', '.join(BACKGROUNDS)})")
-            _table(path, f"class.{cname}.{bg}", table[bg])
+            _known(path, f"[class.{cname}.{bg}]", _table(path, f"class.{cname}.{bg}", table[bg]), ("p50", "scale"))
             p50[bg] = _number(path, f"class.{cname}.{bg}.p50", table[bg].get("p50"), 1e-6, 1e6)
             scale[bg] = _number(path, f"class.{cname}.{bg}.scale", table[bg].get("scale"), 1e-3, 100.0)
         classes.append(
@@ -255,10 +288,27 @@ def _choice(path: str, field: str, value, allowed: tuple[str, ...]) -> str:
     return value
 
 
+MEASURED_KEYS = (
+    "frames",
+    "exposure_h",
+    "onsets",
+    "low_per_hour",
+    "high_per_hour",
+    "ladder_tau",
+    "ladder_onsets",
+    "pooled_files",
+    "pooled_chunks",
+    "pooled_frames",
+    "own_frames",
+    "own_ladder_onsets",
+)
+
+
 def _measurement(path: str, bg: str, table) -> FalseTrackMeasurement:
     if bg not in BACKGROUNDS or not isinstance(table, dict):
         raise SensorProfileError(f"{path}: false_tracks_measured.{bg} must be a table, one of {', '.join(BACKGROUNDS)}")
     f = f"false_tracks_measured.{bg}"
+    _known(path, f"[{f}]", table, MEASURED_KEYS)
     taus, counts = table.get("ladder_tau", []), table.get("ladder_onsets", [])
     if not isinstance(taus, list) or not isinstance(counts, list) or len(taus) != len(counts):
         raise SensorProfileError(f"{path}: {f}.ladder_tau and ladder_onsets must be lists of the same length")
