@@ -32,13 +32,11 @@ import sqlite3
 import tomllib
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import pytest
 import tomli_w
 
 from study.cli import build_parser, main
-from study.errors import SAAStudyError
 from tests.test_fuzz_inputs import _MISSING, leaves, mutated
 from tests.test_mc_flights import LEVEL_STUDY
 from tests.test_trust_doors import encounter_store, table_study
@@ -754,9 +752,8 @@ def test_results_stores_whole_and_foreign(tmp_path, stubbed):
     report("results stores", counts, problems)
 
 
-def test_results_csvs_and_counts_files(tmp_path):
+def test_results_csvs_column_by_column(tmp_path):
     from study.mc.encounter_set import EncounterStudyError, read_results
-    from study.world.sensing.calibration.false_track_count import load_extra
 
     results = pd.DataFrame(
         {
@@ -796,6 +793,13 @@ def test_results_csvs_and_counts_files(tmp_path):
         problems,
         lambda label: not harmless(label),
     )
+    report("results CSVs", counts, problems)
+
+
+def test_false_track_counts_key_by_key(tmp_path):
+    from study.world.sensing.calibration.false_track_count import load_extra
+
+    counts, problems = counter(), []
     row = json.loads(counts_line())
     jsonl = tmp_path / "counts.jsonl"
     line_mutants = [("not JSON", "{"), ("a list", "[1, 2]"), ("empty", "")]
@@ -818,5 +822,4 @@ def test_results_csvs_and_counts_files(tmp_path):
         problems,
         lambda label: not allowed(label),
     )
-    report("results CSVs and counts files", counts, problems)
-    assert isinstance(SAAStudyError("x"), Exception) and np.isfinite(1.0)
+    report("false-track counts", counts, problems)

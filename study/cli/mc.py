@@ -68,6 +68,15 @@ def _check_numbers(args) -> str | None:
     return None
 
 
+def _check_flight(spec: str | None, default: str, resolve) -> str | None:
+    """The flight function resolved here, not as a failed run on every worker."""
+    try:
+        resolve(spec or default)
+    except (ImportError, AttributeError, ValueError) as exc:
+        return f"--flight {spec!r}: {exc}; allowed: package.module:function, e.g. {default}"
+    return None
+
+
 def _run(args) -> int:
     from study.identity import study_inputs
     from study.mc.runner import DEFAULT_FLIGHT, resolve_flight, run_study
@@ -76,19 +85,11 @@ def _run(args) -> int:
     from study.mc.studyfile import load_study
     from study.outputs import plan_outputs
 
-    problem = _check_numbers(args)
+    problem = _check_numbers(args) or _check_flight(args.flight, DEFAULT_FLIGHT, resolve_flight)
     if problem:
         print(f"saa mc: {problem}", file=sys.stderr)
         return 2
     resume_cmd = f"saa mc {args.study} --out {args.out} --resume"
-    try:
-        resolve_flight(args.flight or DEFAULT_FLIGHT)  # here, not as a failed run on every worker
-    except (ImportError, AttributeError, ValueError) as exc:
-        print(
-            f"saa mc: --flight {args.flight!r}: {exc}; allowed: package.module:function, e.g. {DEFAULT_FLIGHT}",
-            file=sys.stderr,
-        )
-        return 2
     try:
         study = _load(args.study, load_study)
         plan_outputs([args.study, *study_inputs(study).values()], {"--out results file": args.out})

@@ -18,6 +18,12 @@ def register(sub) -> None:
         "pipeline (docs/sensor.md).",
     )
     actions = p.add_subparsers(dest="action", metavar="ACTION")
+    _register_calibrate(actions)
+    _register_readers(actions)
+    p.set_defaults(func=lambda args: (p.print_help(), 0)[1])
+
+
+def _register_calibrate(actions) -> None:
     c = actions.add_parser("calibrate", help="fly synthetic approaches through the image pipeline and fit a profile")
     c.add_argument("--name", required=True, help="profile name: writes study/world/sensing/profiles/<name>.toml")
     c.add_argument("--approaches", type=int, default=8, help="approaches per class and background (default 8)")
@@ -69,6 +75,10 @@ def register(sub) -> None:
         "lines) added to the calibration's own per background before the threshold and rate are chosen",
     )
     c.set_defaults(func=_calibrate)
+
+
+def _register_readers(actions) -> None:
+    """false-tracks, show and compare: the commands that read a profile."""
     f = actions.add_parser(
         "false-tracks",
         help="a profile's own false-track count pooled with further counts: the "
@@ -111,7 +121,6 @@ def register(sub) -> None:
     m.add_argument("--seed", type=int, default=7)
     m.add_argument("--json", default=None, help="append the per-encounter results here (JSON lines)")
     m.set_defaults(func=_compare)
-    p.set_defaults(func=lambda args: (p.print_help(), 0)[1])
 
 
 def _calibrate(args) -> int:
@@ -120,24 +129,8 @@ def _calibrate(args) -> int:
     from study.world.sensing.sensor_params import SensorParams
     from study.world.sensing.sensor_profile import PROFILE_DIR, parse_profile
 
-    for flag, value, lo in (
-        ("--approaches", args.approaches, 1),
-        ("--sky-frames", args.sky_frames, 500),
-        ("--workers", args.workers, 1),
-    ):
-        if value < lo:
-            print(f"saa sensor calibrate: {flag} must be >= {lo}, got {value}", file=sys.stderr)
-            return 2
-    if args.workers > min(2, cores()):
-        print(f"saa sensor calibrate: --workers = {args.workers}: allowed 1..{min(2, cores())}", file=sys.stderr)
-        return 2
-    if not args.false_tracks_per_hour > 0.0:
-        print("saa sensor calibrate: --false-tracks-per-hour must be > 0", file=sys.stderr)
-        return 2
-    if not args.name.replace("_", "").replace("-", "").isalnum():
-        print(f"saa sensor calibrate: --name must be letters, digits, - or _, got {args.name!r}", file=sys.stderr)
-        return 2
-    out, problem = _calibration_outputs(args, PROFILE_DIR)
+    problem = _calibration_numbers(args)
+    out, problem = (None, problem) if problem else _calibration_outputs(args, PROFILE_DIR)
     if problem:
         print(f"saa sensor calibrate: {problem}", file=sys.stderr)
         return 2
@@ -178,6 +171,24 @@ def _calibrate(args) -> int:
         write_output(args.records, lambda tmp: np.savez_compressed(tmp, **arrays), "--records")
         print(f"wrote {args.records}")
     return 0
+
+
+def _calibration_numbers(args) -> str | None:
+    """The first refused value of the command line, as its message (None: all fine)."""
+    for flag, value, lo in (
+        ("--approaches", args.approaches, 1),
+        ("--sky-frames", args.sky_frames, 500),
+        ("--workers", args.workers, 1),
+    ):
+        if value < lo:
+            return f"{flag} must be >= {lo}, got {value}"
+    if args.workers > min(2, cores()):  # one process per background
+        return f"--workers = {args.workers}: allowed 1..{min(2, cores())}"
+    if not args.false_tracks_per_hour > 0.0:
+        return "--false-tracks-per-hour must be > 0"
+    if not args.name.replace("_", "").replace("-", "").isalnum():
+        return f"--name must be letters, digits, - or _, got {args.name!r}"
+    return None
 
 
 def _calibration_outputs(args, profile_dir: Path) -> tuple[Path, str | None]:

@@ -321,13 +321,6 @@ class ResultStore:
             wanted = {a["arm_id"]: (a["name"], a["saa_enabled"], _json(a["overrides"])) for a in study.arms}
             if stored_arms != wanted:
                 raise StoreError(f"{self.path}: the stored arms differ from those of {study.source}")
-            other = [i for i in self.identities() if i != code_identity()]
-            if other and not allow_other_code:
-                raise StoreError(
-                    f"{self.path}: its runs were made by other code ({'; '.join(other)}), this is "
-                    f"{code_identity()}; resuming would mix them: use a new --out, or pass "
-                    "--allow-other-code"
-                )
             self._check_inputs(study, allow_other_code)
             return
         self.conn.execute("BEGIN IMMEDIATE")
@@ -367,8 +360,14 @@ class ResultStore:
         )
 
     def _check_inputs(self, study, allow_changed: bool) -> None:
-        """On resume: the files the study reads must hold the bytes they held when the store was created (a store
-        of an older saa mc recorded none: it counts as changed)."""
+        """On resume: the runs must come from this code, and the files the study reads must hold the bytes they held
+        when the store was created (a store of an older saa mc recorded none: it counts as changed)."""
+        other = [i for i in self.identities() if i != code_identity()]
+        if other and not allow_changed:
+            raise StoreError(
+                f"{self.path}: its runs were made by other code ({'; '.join(other)}), this is "
+                f"{code_identity()}; resuming would mix them: use a new --out, or pass --allow-other-code"
+            )
         now, stored = input_digests(study), self.stored_inputs()
         changed = changed_inputs(stored, now) if stored or not now else ["its inputs were not recorded (older store)"]
         if changed and not allow_changed:

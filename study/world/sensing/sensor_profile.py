@@ -217,27 +217,7 @@ def parse_profile(data: dict, path: str) -> SensorProfile:
     _known(path, "[false_tracks_per_hour]", fth, BACKGROUNDS)
     for key in ("threshold", "persistence", "false_tracks_measured"):
         _known(path, f"[{key}]", _table(path, key, data.get(key), required=False), BACKGROUNDS)
-    classes = []
-    for cname, table in classes_table.items():
-        table = _table(path, f"class.{cname}", table)
-        _known(path, f"[class.{cname}]", table, ("span_m", "height_m", "contrast", *BACKGROUNDS))
-        p50, scale = {}, {}
-        for bg in BACKGROUNDS:
-            if bg not in table:
-                raise SensorProfileError(f"{path}: class.{cname}.{bg} missing (backgrounds: {', '.join(BACKGROUNDS)})")
-            _known(path, f"[class.{cname}.{bg}]", _table(path, f"class.{cname}.{bg}", table[bg]), ("p50", "scale"))
-            p50[bg] = _number(path, f"class.{cname}.{bg}.p50", table[bg].get("p50"), 1e-6, 1e6)
-            scale[bg] = _number(path, f"class.{cname}.{bg}.scale", table[bg].get("scale"), 1e-3, 100.0)
-        classes.append(
-            ClassModel(
-                cname,
-                _number(path, f"class.{cname}.span_m", table.get("span_m"), 0.1, 100.0),
-                _number(path, f"class.{cname}.height_m", table.get("height_m"), 0.01, 100.0),
-                _number(path, f"class.{cname}.contrast", table.get("contrast"), -1.0, 10.0),
-                p50,
-                scale,
-            )
-        )
+    classes = [_class(path, cname, table) for cname, table in classes_table.items()]
     if not classes:
         raise SensorProfileError(f"{path}: at least one [class.<name>] table is required")
     g = head.get
@@ -279,6 +259,27 @@ def parse_profile(data: dict, path: str) -> SensorProfile:
         false_tracks_measured={
             bg: _measurement(path, bg, table) for bg, table in data.get("false_tracks_measured", {}).items()
         },
+    )
+
+
+def _class(path: str, cname: str, table) -> ClassModel:
+    """One ``[class.<name>]`` table."""
+    table = _table(path, f"class.{cname}", table)
+    _known(path, f"[class.{cname}]", table, ("span_m", "height_m", "contrast", *BACKGROUNDS))
+    p50, scale = {}, {}
+    for bg in BACKGROUNDS:
+        if bg not in table:
+            raise SensorProfileError(f"{path}: class.{cname}.{bg} missing (backgrounds: {', '.join(BACKGROUNDS)})")
+        _known(path, f"[class.{cname}.{bg}]", _table(path, f"class.{cname}.{bg}", table[bg]), ("p50", "scale"))
+        p50[bg] = _number(path, f"class.{cname}.{bg}.p50", table[bg].get("p50"), 1e-6, 1e6)
+        scale[bg] = _number(path, f"class.{cname}.{bg}.scale", table[bg].get("scale"), 1e-3, 100.0)
+    return ClassModel(
+        cname,
+        _number(path, f"class.{cname}.span_m", table.get("span_m"), 0.1, 100.0),
+        _number(path, f"class.{cname}.height_m", table.get("height_m"), 0.01, 100.0),
+        _number(path, f"class.{cname}.contrast", table.get("contrast"), -1.0, 10.0),
+        p50,
+        scale,
     )
 
 
