@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 
 from study.cli.run import format_summary
-from study.outputs import check_output, safe_name, write_report
+from study.identity import scenario_inputs
+from study.outputs import plan_outputs, safe_name, write_report
 
 
 def register(sub) -> None:
@@ -28,13 +29,15 @@ def _run(args) -> int:
     from study.encounter.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
-    check_output(args.out, [scenario.source], "--out folder", folder=True)
     name = safe_name(scenario.name, default="scenario")  # a name like "../../x" stays inside --out
     pdf, png_dir = args.out / f"{name}.pdf", args.out / name
     acmi, kml = args.out / f"{name}.acmi", args.out / f"{name}.kml"
-    for path, what in ((pdf, "report PDF"), (acmi, "ACMI file"), (kml, "KML file")):
-        check_output(path, [scenario.source], what)
-    check_output(png_dir, [scenario.source], "PNG folder", folder=True)
+    plan_outputs(
+        scenario_inputs(scenario),
+        {"--out folder": args.out, "report PDF": pdf, "PNG folder": png_dir, "ACMI file": acmi, "KML file": kml},
+        folder=args.out,
+        folders=["--out folder", "PNG folder"],
+    )
     on, off = run_encounter(scenario, saa_enabled=True), run_encounter(scenario, saa_enabled=False)
     print(format_summary(scenario, on, off))
     print(why(on))

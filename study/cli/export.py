@@ -15,7 +15,7 @@ from pathlib import Path
 import pandas as pd
 
 from study.mc.store import StoreError, export, load_results, require_runs, stored_identities, write_frame
-from study.outputs import atomic_path, check_output
+from study.outputs import check_output, plan_outputs, write_output
 
 
 def register(sub) -> None:
@@ -87,9 +87,7 @@ def _run(args) -> int:
 
     try:
         require_runs(args.results)
-        for target, flag in ((args.csv, "--csv"), (args.parquet, "--parquet"), (args.encounters, "--encounters")):
-            if target:
-                check_output(target, [args.results, *(t for t in (args.csv, args.parquet) if t != target)], flag)
+        plan_outputs([args.results], {"--csv": args.csv, "--parquet": args.parquet, "--encounters": args.encounters})
         if args.encounters:
             n = _encounters(args.results, args.encounters)
             print(f"{args.encounters}: {n} encounters")
@@ -130,8 +128,7 @@ def _encounters(results: str, target: str) -> int:
             f"{results}: not an encounter-set store (no stored tracks); --encounters needs a study "
             "with [encounters], e.g. study/studies/uncor.toml"
         )
-    with atomic_path(target) as tmp:
-        write_encounters([e for _, e in pairs], tmp, ids=[i for i, _ in pairs])
+    write_output(target, lambda tmp: write_encounters([e for _, e in pairs], tmp, ids=[i for i, _ in pairs]), "set")
     return len(pairs)
 
 
@@ -157,7 +154,6 @@ def _viewer_files(args, viewers: list[str]) -> int:
     from study.encounter.exports import write_exports
     from study.mc import store
     from study.mc.refly import mismatch_warning, refly
-    from study.outputs import check_output
 
     if args.run is None or not viewers or args.csv or args.parquet or args.timeseries or args.timeseries_worst:
         print("saa export: --acmi / --kml / --daa / --daa-equipped go with --run RUN_ID (and alone)", file=sys.stderr)

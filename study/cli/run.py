@@ -6,7 +6,8 @@ import dataclasses
 import sys
 from pathlib import Path
 
-from study.outputs import check_output, write_report
+from study.identity import scenario_inputs
+from study.outputs import OutputError, plan_outputs, write_report
 
 
 def register(sub) -> None:
@@ -31,15 +32,13 @@ def _run(args) -> int:
 
     try:
         scenario = load_scenario(args.scenario)
-        if args.report:
-            check_output(args.report, [scenario.source], "--report PDF")
-            check_output(args.report.with_suffix(""), [scenario.source], "PNG folder of --report", folder=True)
-        for flag in ("acmi", "kml", "daa", "daa_equipped"):
-            if getattr(args, flag):
-                check_output(getattr(args, flag), [scenario.source], f"--{flag.replace('_', '-')}")
+        png = args.report.with_suffix("") if args.report else None
+        viewers = {f"--{f.replace('_', '-')}": getattr(args, f) for f in ("acmi", "kml", "daa", "daa_equipped")}
+        outputs = {"--report PDF": args.report, "PNG folder of --report": png, **viewers}
+        plan_outputs(scenario_inputs(scenario), outputs, folders=["PNG folder of --report"])
         if args.daa and args.no_baseline:
             raise ScenarioError("--daa writes the SAA-off flight, which --no-baseline does not fly")
-    except ScenarioError as exc:
+    except (ScenarioError, OutputError) as exc:
         print(f"saa run: {exc}", file=sys.stderr)
         return 2
     changes = {}

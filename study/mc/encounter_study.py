@@ -34,13 +34,24 @@ from typing import Any
 
 import numpy as np
 
+from study.airspace.model_file import ModelFileError
 from study.airspace.pairing import Encounter, PairingDesign, pair
-from study.airspace.uncor import AIRSPACE_CLASSES, MODELS, Conditioning, Track, UncorrelatedModel, model_path
+from study.airspace.uncor import (
+    AIRSPACE_CLASSES,
+    MODELS,
+    Conditioning,
+    Track,
+    UncorrelatedModel,
+    check_model,
+    model_path,
+)
+from study.checks import one_line
 from study.encounter.clock import FrameRateError, check_frame_rate
 from study.encounter.scenario import load_scenario
 from study.encounter.track_file import read_encounters
 from study.errors import SAAStudyError
 from study.mc.arms import ALIASES, PARAMETERS, _check_saa_combination, check_override
+from study.mc.inputs import study_inputs
 from study.mc.source import StudyError, read_study_text
 from study.mc.store import encounter_records
 from study.world.flight.trim_envelope import TrimEnvelopeError, check_trimmable
@@ -104,6 +115,10 @@ class EncounterStudy:
     @property
     def ships_records(self) -> bool:
         return self.table_records is not None
+
+    def inputs(self) -> dict[str, Path]:
+        """The files this study reads besides its own (``study.mc.inputs``), by label."""
+        return study_inputs(self)
 
     def for_tasks(self) -> EncounterStudy:
         """The study as a task carries it: without the table (its records travel with the tasks instead)."""
@@ -411,11 +426,15 @@ def _design_fields(source: str, enc: dict[str, Any]) -> dict[str, Any]:
     n = _int(source, "encounters", "n", enc.get("n", 100), 1, 1_000_000)
     seed = _int(source, "encounters", "seed", enc.get("seed", 1), 0, 2**63 - 1)
     model = enc.get("model", "fwse")
-    if not isinstance(model, str) or not model_path(model).is_file():
+    try:
+        if not isinstance(model, str) or not model_path(model).is_file():
+            raise ModelFileError("no such file")
+        check_model(model)  # parsed now: a file that is not a model is refused here, not on every worker
+    except ModelFileError as exc:
         raise StudyError(
-            f"{_where(source, 'encounters', 'model')} = {model!r}; allowed {', '.join(MODELS)} or the "
-            "path of an MIT LL uncorrelated model file"
-        )
+            f"{_where(source, 'encounters', 'model')} = {model!r}; allowed {', '.join(MODELS)} or the path of an "
+            f"MIT LL uncorrelated model file ({one_line(exc)})"
+        ) from None
     cls = enc.get("airspace_class")
     if cls is not None and cls not in AIRSPACE_CLASSES:
         raise StudyError(

@@ -45,6 +45,11 @@ class StudySource(Protocol):
         """The study as a task carries it."""
         ...
 
+    def inputs(self) -> dict[str, Path]:
+        """The files the study reads besides its own (base scenario, table, model file, sensor profiles), by label:
+        their bytes are the study's identity on ``--resume``."""
+        ...
+
 
 def read_study_text(path: str | Path) -> str:
     """A study file's text, or a one-line StudyError naming the file."""

@@ -28,6 +28,7 @@ from study.encounter.metrics import WELL_CLEAR_HORIZONTAL_M, WELL_CLEAR_VERTICAL
 from study.mc.arms import parse_arms
 from study.mc.distributions import Distribution, DistributionError, parse_distribution
 from study.mc.encounter_study import EncounterStudy, is_encounter_study, parse_encounter_study
+from study.mc.inputs import study_inputs
 from study.mc.sampling import sample_encounter
 from study.mc.source import StudyError, read_study_text
 from study.world.flight.aircraft_registry import check_aircraft
@@ -97,6 +98,10 @@ class Study:
     @property
     def ships_records(self) -> bool:
         return False  # every worker draws its encounters from the study alone
+
+    def inputs(self) -> dict[str, Path]:
+        """The files this study reads besides its own (``study.mc.inputs``), by label."""
+        return study_inputs(self)
 
     def for_tasks(self) -> Study:
         return self
