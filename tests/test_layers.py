@@ -13,16 +13,12 @@ from importlib import metadata
 from pathlib import Path
 
 import jsbsim
-import pytest
 
 from study.identity import code_identity
 
 ROOT = Path(__file__).resolve().parents[1]
 CONTRACTS = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["importlinter"]["contracts"]
-MAX_FUNCTION_LINES = 60
-# Rooms whose long functions other sessions of issue 24 are shortening in parallel: a function over the limit there
-# is reported (xfail), anywhere else it fails. Empty it once they are merged.
-BEING_SHORTENED = ("saa_core/", "study/world/", "study/cli/")
+MAX_FUNCTION_LINES = 60  # issue 24: no function of saa_core, study or reports over 60 lines
 
 
 def lint_imports(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
@@ -95,10 +91,7 @@ def long_functions(base: Path = ROOT, roots=("saa_core", "study", "reports")) ->
 def test_no_function_is_over_60_lines():
     offenders = long_functions()
     text = "\n".join(f"{where}:{name}:{n}" for where, name, n in offenders)
-    elsewhere = [o for o in offenders if not o[0].startswith(BEING_SHORTENED)]
-    assert not elsewhere, f"functions over {MAX_FUNCTION_LINES} lines:\n{text}"
-    if offenders:
-        pytest.xfail(f"functions over {MAX_FUNCTION_LINES} lines, being shortened (issue 24):\n{text}")
+    assert not offenders, f"functions over {MAX_FUNCTION_LINES} lines:\n{text}"
 
 
 def test_the_length_check_counts_lines_as_written(tmp_path):

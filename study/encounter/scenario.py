@@ -119,6 +119,14 @@ class Scenario:
         return dataclasses.replace(self, saa_enabled=enabled)
 
 
+def _option_tables(source: str, options: Mapping[str, Mapping[str, Any]]) -> dict[str, dict]:
+    """Every option table of ``OPTION_GROUPS``, checked (a missing one empty); an unknown table is refused."""
+    unknown = sorted(set(options) - set(OPTION_GROUPS))
+    if unknown:
+        raise ScenarioError(f"{source}: unknown option table(s) {', '.join(unknown)}")
+    return {group: _option_table(source, group, options.get(group, {})) for group in OPTION_GROUPS}
+
+
 def build_scenario(
     source: str,
     *,
@@ -140,11 +148,7 @@ def build_scenario(
     {...}}``, any of them missing); they are checked against the schema, their choices become enums, and every
     error is a ``ScenarioError`` naming ``source``, the table and the field. ``origin``: latitude (deg), longitude
     (deg), height (m)."""
-    tables = {group: _option_table(source, group, options.get(group, {})) for group in OPTION_GROUPS}
-    unknown = sorted(set(options) - set(OPTION_GROUPS))
-    if unknown:
-        raise ScenarioError(f"{source}: unknown option table(s) {', '.join(unknown)}")
-
+    tables = _option_tables(source, options)
     behaviour, maneuver, span_m = _intruder_options(source, tables["intruder"], intruder)
     pipeline, saa, sensor = _onboard_options(source, tables["saa"], tables["sensor"])
     logic_options = logics.logic_options(source, pipeline["logic"], tables["logic"])
