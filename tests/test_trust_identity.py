@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 from study.cli import main
-from study.identity import ROOT, changed_inputs, hashed_files, input_digests, study_inputs
+from study.identity import ROOT, changed_inputs, hashed_files, input_digests
 from study.mc.encounter_study import parse_encounter_study
 from study.mc.runner import fly_one
 from study.mc.store import ResultStore, StoreError
@@ -75,7 +75,7 @@ def test_resume_after_the_model_file_or_the_base_scenario_changed_is_refused(tmp
     assert 'scenario = "' in study_path.read_text() and str(scenario) in study_path.read_text()
     out = flown_store(study_path)
     study = parse_encounter_study(str(study_path), study_path.read_text())
-    assert set(study_inputs(study)) == {"base scenario", "encounter model file", "sensor profile 'realistic'"}
+    assert set(study.inputs()) == {"base scenario", "encounter model file", "sensor profile 'realistic'"}
     for path, edit in ((model, "\n"), (scenario, "\n# an edit\n")):
         original = path.read_bytes()
         path.write_bytes(original + edit.encode())  # parses the same; other bytes
