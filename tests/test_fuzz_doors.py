@@ -49,12 +49,22 @@ ROOT = Path(__file__).resolve().parents[1]
 DOORS = {
     "demo": {"in": ["--scenario"], "out": [], "outdir": ["--out"], "names": []},
     "fly": {"in": [], "out": [], "outdir": [], "names": []},
-    "run": {"in": ["scenario"], "out": ["--report"], "outdir": [], "names": []},
+    "run": {
+        "in": ["scenario"],
+        "out": ["--report", "--acmi", "--kml", "--daa", "--daa-equipped"],
+        "outdir": [],
+        "names": [],
+    },
     "mc": {"in": ["study"], "out": ["--out"], "outdir": [], "names": ["--scheduler", "--flight"]},
     "encounter-set": {"in": ["study"], "out": ["--out", "--export"], "outdir": [], "names": []},
     "variant-eval": {"in": ["study"], "out": ["--out"], "outdir": [], "names": []},
     "report": {"in": ["results"], "out": ["-o"], "outdir": ["--png-dir"], "names": ["--arm"]},
-    "export": {"in": ["results"], "out": ["--csv", "--parquet", "--encounters"], "outdir": [], "names": []},
+    "export": {
+        "in": ["results"],
+        "out": ["--csv", "--parquet", "--encounters", "--acmi", "--kml", "--daa", "--daa-equipped"],
+        "outdir": [],
+        "names": [],
+    },
     "sensor calibrate": {
         "in": ["--false-track-counts"],
         "out": ["--out", "--records"],
@@ -386,6 +396,7 @@ READERS = {
     "study/mc/encounter_set.py": "serial study, results CSV",
     "study/mc/variant_eval.py": "serial study (the arms' options, once load_study passed the file)",
     "study/mc/store.py": "results store",
+    "study/mc/source.py": "study (tests/test_fuzz_inputs.py): the text every study kind is parsed from",
 }
 NOT_USER_INPUT = {
     "study/outputs.py": "the kernel's /proc/self/status (the umask)",
@@ -396,6 +407,7 @@ NOT_USER_INPUT = {
     "study/world/flight/trim_envelope.py": "aircraft/trim-envelopes.toml (shipped, in the code identity)",
     "study/cli/sensor.py": "reads back the profile it is about to write",
     "study/mc/variants.py": "its own CSV (maintainer tool python -m study.mc.variants)",
+    "study/mc/stress.py": "the study TOML a results store holds (the store is fuzzed; saa mc wrote the TOML)",
     "reports/reproduction_figure.py": "study.encounter.reproduction's CSV (maintainer tool)",
 }
 READING = re.compile(
