@@ -276,6 +276,23 @@ def encounter_scenario(base: Scenario, enc: Encounter, index: int) -> tuple[Scen
     return scenario, track
 
 
+def result_row(res) -> dict:
+    """The result columns of one flown run (``RESULT_COLUMNS`` after the encounter's own)."""
+    m = res.metrics
+    return {
+        "outcome": str(m.outcome),
+        "failed": res.failure is not None,
+        "nmac": bool(m.nmac),
+        "lowc": bool(m.lowc),
+        "min_separation_m": m.min_separation_m,
+        "horizontal_sep_m": m.horizontal_sep_m,
+        "vertical_sep_m": m.vertical_sep_m,
+        "in_view": bool(np.any(np.isfinite(res.log.detection_px[:, 0]))),
+        "maneuvered": bool(m.maneuvered),
+        "wall_s": res.wall_time_s,
+    }
+
+
 def fly(study: EncounterStudy, encounters: list[Encounter], out: Path | None = None, log=sys.stderr) -> pd.DataFrame:
     rows = []
     t_start = time.perf_counter()
@@ -293,19 +310,7 @@ def fly(study: EncounterStudy, encounters: list[Encounter], out: Path | None = N
             }
             try:
                 res = run_encounter(arm.apply(scenario), intruder_track=track)
-                m = res.metrics
-                row.update(
-                    outcome=str(m.outcome),
-                    failed=res.failure is not None,
-                    nmac=bool(m.nmac),
-                    lowc=bool(m.lowc),
-                    min_separation_m=m.min_separation_m,
-                    horizontal_sep_m=m.horizontal_sep_m,
-                    vertical_sep_m=m.vertical_sep_m,
-                    in_view=bool(np.any(np.isfinite(res.log.detection_px[:, 0]))),
-                    maneuvered=bool(m.maneuvered),
-                    wall_s=res.wall_time_s,
-                )
+                row.update(result_row(res))
             except SAAStudyError as exc:
                 row.update(outcome="error", failed=True, error=str(exc)[:200])
             rows.append(row)

@@ -60,6 +60,7 @@ from study.mc.encounter_set import (
     EncounterStudyError,
     encounter_scenario,
     encounters_of,
+    result_row,
 )
 from study.mc.encounter_set import read_results as read_runner_results
 from study.mc.stats import BOOTSTRAP_REPLICATES, effective_sample_size, weighted_paired_summary
@@ -133,20 +134,7 @@ def fly(
                 res = run_encounter(
                     arm.apply(scenario), intruder_track=track, logic_options=options.get(arm.name) or None
                 )
-                m = res.metrics
-                row.update(
-                    outcome=str(m.outcome),
-                    failed=res.failure is not None,
-                    nmac=bool(m.nmac),
-                    lowc=bool(m.lowc),
-                    min_separation_m=m.min_separation_m,
-                    horizontal_sep_m=m.horizontal_sep_m,
-                    vertical_sep_m=m.vertical_sep_m,
-                    in_view=bool(np.any(np.isfinite(res.log.detection_px[:, 0]))),
-                    maneuvered=bool(m.maneuvered),
-                    wall_s=res.wall_time_s,
-                    **run_quantities(res, camera),
-                )
+                row.update(result_row(res), **run_quantities(res, camera))
             except SAAStudyError as exc:
                 row.update(outcome="error", failed=True, error=str(exc)[:200])
             rows.append(row)
