@@ -62,6 +62,7 @@ def test_imaged_pixel_is_the_camera_matrix_projection_of_the_rotated_target():
 
 
 def test_detection_record_and_bearing_equal_the_dataclass_forms():
+    # private: the sensor's record builder, which a frame calls on every detection; here against the public type
     assert _detection(1.5, 10.0, 20.0, False, 3.0) == PixelDetection(1.5, 10.0, 20.0, False, 3.0)
     assert repr(_detection(0.1, 1.0, 2.0, True, math.nan)) == repr(PixelDetection(0.1, 1.0, 2.0, True))
     params = SensorParams()

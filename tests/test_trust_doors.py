@@ -203,6 +203,7 @@ def test_ctrl_c_at_any_moment_of_start_up_exits_130_without_a_traceback(tmp_path
 
 
 def test_local_workers_are_capped_at_the_cores_unless_a_scheduler_is_given(tmp_path, capsys):
+    # private: the flag check alone, because a scheduler address accepted by main() would start a cluster
     from study.cli.mc import _check_numbers
 
     study = STUDIES / "example.toml"
@@ -246,6 +247,7 @@ def test_calibrating_a_profile_that_exists_needs_replace(tmp_path, capsys, monke
     assert main(["sensor", "calibrate", "--name", "realistic"]) == 2
     one_line_error(capsys, "realistic.toml", "the profile exists", "--replace")
     assert (PROFILE_DIR / "realistic.toml").read_bytes() == shipped and not calls
+    # private: the output planning alone, because main() would go on to a 19-min calibration once it passes
     args = cli_sensor_args(name="realistic", replace=True)
     assert cli_sensor._calibration_outputs(args, PROFILE_DIR) == (PROFILE_DIR / "realistic.toml", None)
     args = cli_sensor_args(name="new", out=str(PROFILE_DIR / "faithful.toml"))
