@@ -55,7 +55,7 @@ DOORS = {
         "outdir": [],
         "names": [],
     },
-    "mc": {"in": ["study"], "out": ["--out"], "outdir": [], "names": ["--scheduler", "--flight"]},
+    "mc": {"in": ["study"], "out": ["--out"], "outdir": [], "names": ["--scheduler", "--flight", "--halfwidth-arms"]},
     "encounter-set": {"in": ["study"], "out": ["--out", "--export"], "outdir": [], "names": []},
     "variant-eval": {"in": ["study"], "out": ["--out"], "outdir": [], "names": []},
     "report": {"in": ["results"], "out": ["-o"], "outdir": ["--png-dir"], "names": ["--arm"]},

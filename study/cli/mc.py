@@ -45,6 +45,28 @@ def register(sub) -> None:
         metavar="MODULE:FUNCTION",
         help="flight function fly(record, arm, seed) -> metrics (default study.mc.flight:fly)",
     )
+    p.add_argument(
+        "--until-halfwidth",
+        type=float,
+        default=None,
+        metavar="H",
+        help="fly encounters in batches until every named arm's NMAC risk ratio has a 95 %% interval of relative "
+        "half-width <= H (e.g. 0.1), or up to the study's encounter count (--encounters); docs/monte-carlo.md",
+    )
+    p.add_argument(
+        "--halfwidth-arms",
+        nargs="+",
+        default=None,
+        metavar="NAME",
+        help="with --until-halfwidth: the arms whose intervals must be narrow (default: every equipped arm)",
+    )
+    p.add_argument(
+        "--batch",
+        type=int,
+        default=None,
+        metavar="N",
+        help="with --until-halfwidth: encounters per batch (default 100)",
+    )
     p.set_defaults(func=_run)
 
 
@@ -68,7 +90,17 @@ def _check_numbers(args) -> str | None:
         return f"--retries = {args.retries}: allowed 0 or more"
     if args.retry_failed and not args.resume:
         return "--retry-failed needs --resume"
-    return None
+    return _check_until(args)
+
+
+def _check_until(args) -> str | None:
+    """The refused ``--until-halfwidth`` numbers (the arm names are checked once the study is read)."""
+    if args.until_halfwidth is None:
+        given = [f for f, v in (("--halfwidth-arms", args.halfwidth_arms), ("--batch", args.batch)) if v is not None]
+        return f"{given[0]} needs --until-halfwidth" if given else None
+    from study.mc.until import DEFAULT_BATCH, check_numbers
+
+    return check_numbers(args.until_halfwidth, DEFAULT_BATCH if args.batch is None else args.batch)
 
 
 def _check_flight(spec: str | None, default: str, resolve) -> str | None:
@@ -82,7 +114,7 @@ def _check_flight(spec: str | None, default: str, resolve) -> str | None:
 
 def _run(args) -> int:
     # lazy, off `saa --help` (import cost, -X importtime: distributed ~0.9 s; scipy.stats ~1.5 s; studyfile ~0.2 s)
-    from study.mc.runner import DEFAULT_FLIGHT, resolve_flight, run_study
+    from study.mc.runner import DEFAULT_FLIGHT, resolve_flight
     from study.mc.stats import format_summary, summarize
     from study.mc.studyfile import load_study
 
@@ -94,19 +126,7 @@ def _run(args) -> int:
     try:
         study = _load(args.study, load_study)
         plan_outputs([args.study, *study.inputs().values()], {"--out results file": args.out})
-        result = run_study(
-            study,
-            args.out,
-            workers=args.workers,
-            scheduler=args.scheduler,
-            max_encounters=args.encounters,
-            resume=args.resume,
-            retry_failed=args.retry_failed,
-            progress=not args.no_progress,
-            flight=args.flight or DEFAULT_FLIGHT,
-            retries=args.retries,
-            allow_other_code=args.allow_other_code,
-        )
+        result = _fly(args, study)
     except (ValueError, StoreError) as exc:
         print(f"saa mc: {exc}", file=sys.stderr)
         return 2
@@ -133,6 +153,42 @@ def _run(args) -> int:
         )
         return 1
     return 0
+
+
+def _fly(args, study):
+    """Fly the study (all of it, or in batches until its intervals are narrow); the ``StudyRun``."""
+    from study.mc.runner import DEFAULT_FLIGHT, run_study
+
+    common = dict(
+        workers=args.workers,
+        scheduler=args.scheduler,
+        max_encounters=args.encounters,
+        resume=args.resume,
+        progress=not args.no_progress,
+        flight=args.flight or DEFAULT_FLIGHT,
+        retries=args.retries,
+        allow_other_code=args.allow_other_code,
+    )
+    if args.until_halfwidth is None:
+        return run_study(study, args.out, retry_failed=args.retry_failed, **common)
+    from study.mc.until import DEFAULT_BATCH, check_arms, format_batch, run_until
+
+    h = args.until_halfwidth
+    problem = check_arms(study, args.halfwidth_arms)
+    if problem:
+        raise ValueError(problem)
+    until = run_until(
+        study,
+        args.out,
+        halfwidth=h,
+        arms=args.halfwidth_arms,
+        batch=args.batch or DEFAULT_BATCH,
+        retry_failed=args.retry_failed,
+        on_batch=lambda b: print(format_batch(b, h), flush=True),
+        **common,
+    )
+    print(f"stopped: {until.reason}")
+    return until.run
 
 
 def _load(path: str, load_study):
