@@ -150,7 +150,7 @@ def _pending(study: StudySource, n_encounters: int, done: set[tuple[int, int]]) 
                 yield index, arm
 
 
-def open_client(scheduler: str | None, workers: int | None):
+def _client(scheduler: str | None, workers: int | None):
     if scheduler:
         return Client(scheduler), None
     cluster = local_cluster(workers or os.cpu_count() or 1)
@@ -203,7 +203,7 @@ def run_study(
         ok = failed = 0
         if skipped < total:
             if client is None:
-                own_client, own_cluster = open_client(scheduler, workers)
+                own_client, own_cluster = _client(scheduler, workers)
                 client = own_client
             ok, failed = _fly_pending(client, study, todo, store, bar, flight, retries, workers, batch, total - skipped)
         bar.close()

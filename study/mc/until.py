@@ -6,8 +6,8 @@ far get the study's own summary (``stats.summarize``: the paired score interval,
 weighted bootstrap), and the flying stops once every named arm's NMAC risk ratio has a relative half-width
 ``(hi - lo) / 2 / ratio <= H``, or at the study's encounter count. A ratio of 0 (no arm NMAC yet) or an undefined one
 (no unequipped NMAC) has an infinite relative half-width: its interval says nothing relative to the estimate, so
-the flying goes on. Each batch is a ``run_study`` up to ``k x batch`` encounters on one client, resumed after the
-first, so an interrupted study continues with ``--resume``: the batches already stored fly nothing and are judged
+the flying goes on. Each batch is a ``run_study`` up to ``k x batch`` encounters, resumed after the first (the later
+batches share one client), so an interrupted study continues with ``--resume``: the batches already stored fly nothing and are judged
 again on the same rows (the same decision: the statistics are deterministic).
 """
 
@@ -18,7 +18,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from study.mc.runner import StudyRun, open_client, run_study
+from study.mc import runner
+from study.mc.runner import StudyRun
 from study.mc.source import StudySource
 from study.mc.stats import summarize
 from study.mc.store import load_results
@@ -143,38 +144,40 @@ def run_until(
         raise ValueError(problem)
     names = list(arms) if arms else [a["name"] for a in study.arms if a["arm_id"] != 0]
     n_cap = study.n_encounters if max_encounters is None else min(int(max_encounters), study.n_encounters)
-    own_client, own_cluster = (None, None) if client is not None else open_client(scheduler, workers)
+    own: list = []  # (client, cluster) of the batches after the first, opened once they come
+
+    def connect(first: bool):
+        # the first batch is a plain run_study: the store is checked before any cluster starts
+        if client is not None or first:
+            return client
+        if not own:
+            own.append(runner._client(scheduler, workers))  # through the module: the door fuzz stubs it there
+        return own[0][0]
+
+    run_kwargs.update(scheduler=scheduler, workers=workers)
     try:
         return _batches(
-            study,
-            out,
-            halfwidth,
-            names,
-            _targets(n_cap, batch),
-            (resume, retry_failed),
-            on_batch,
-            client or own_client,
-            run_kwargs,
+            study, out, halfwidth, names, _targets(n_cap, batch), (resume, retry_failed), on_batch, connect, run_kwargs
         )
     finally:
-        if own_client is not None:
+        for own_client, own_cluster in own:
             own_client.close()
-        if own_cluster is not None:
-            own_cluster.close()
+            if own_cluster is not None:
+                own_cluster.close()
 
 
-def _batches(study, out, halfwidth, names, targets, again, on_batch, client, run_kwargs) -> UntilRun:
+def _batches(study, out, halfwidth, names, targets, again, on_batch, connect, run_kwargs) -> UntilRun:
     """The batches of ``run_until`` (``again``: its resume and retry_failed)."""
     until = None
     for i, n_target in enumerate(targets):
         first = i == 0
-        run = run_study(
+        run = runner.run_study(
             study,
             out,
             max_encounters=n_target,
             resume=again[0] or not first,
             retry_failed=again[1] and first,
-            client=client,
+            client=connect(first),
             **run_kwargs,
         )
         until = UntilRun(run) if until is None else UntilRun(_summed(until.run, run), until.batches)
