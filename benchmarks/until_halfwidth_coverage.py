@@ -58,11 +58,13 @@ def scenario(rng: np.random.Generator, reps: int, p_ref, keep, extra, h, batch, 
     n_fixed = int(np.median(n_stop))
     fixed = [paired_risk_ratio(arm[:n_fixed], ref[:n_fixed]) for arm, ref in draws]
     covered_fixed = np.mean([rr.lo <= true <= rr.hi for rr in fixed])
+    bias = np.mean([rr.ratio for _, rr in stops]) / true - 1.0  # the rule divides by the estimate: a low one goes on
     se = np.sqrt(0.95 * 0.05 / reps)
     return (
         f"p_ref {p_ref}, true ratio {true:.3f}, H {h:.0%}, batch {batch}, cap {cap}: stopped at n median {n_fixed} "
         f"(p05 {np.percentile(n_stop, 5):.0f}, p95 {np.percentile(n_stop, 95):.0f}; at the cap {at_cap:.1%}); "
-        f"coverage at stopping {covered:.3f}, at fixed n={n_fixed} {covered_fixed:.3f} (+-{se:.3f} s.e.), "
+        f"coverage at stopping {covered:.3f}, at fixed n={n_fixed} {covered_fixed:.3f} (+-{se:.3f} s.e.); mean "
+        f"ratio at stopping {bias:+.1%} off the true one, "
         f"{reps} replications"
     )
 

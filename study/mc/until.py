@@ -6,9 +6,9 @@ far get the study's own summary (``stats.summarize``: the paired score interval,
 weighted bootstrap), and the flying stops once every named arm's NMAC risk ratio has a relative half-width
 ``(hi - lo) / 2 / ratio <= H``, or at the study's encounter count. A ratio of 0 (no arm NMAC yet) or an undefined one
 (no unequipped NMAC) has an infinite relative half-width: its interval says nothing relative to the estimate, so
-the flying goes on. Each batch is a ``run_study`` up to ``k x batch`` encounters, resumed after the first (the later
-batches share one client), so an interrupted study continues with ``--resume``: the batches already stored fly nothing and are judged
-again on the same rows (the same decision: the statistics are deterministic).
+the flying goes on. Each batch is a ``run_study`` up to ``k x batch`` encounters, resumed after the first (the
+later batches share one client), so an interrupted study continues with ``--resume``: the batches already stored
+fly nothing and are judged again on the same rows (the same decision: the statistics are deterministic).
 """
 
 from __future__ import annotations
