@@ -16,6 +16,11 @@ Inputs (frames and signs of ``saa_core.conventions``, SI units)
     waypoint_ned_m  (3,) return waypoint P^d in NED, m (used by rules that return, e.g. the envelope's RETURN).
     range_m         None (the paper's vision-only case) or the true intruder range in m (a stress-test oracle);
                     rules that have no use for it validate it and ignore it. Non-finite or <= 0 raises ValueError.
+    truth           keyword, only for a rule whose class declares ``needs_truth = True`` (the oracle ceiling,
+                    ``saa_core.oracle``): a ``TrueTraffic``, the intruder's true relative position and velocity.
+                    The engine passes it to such a rule alone; every other rule's call is unchanged. Such a rule
+                    needs no camera track: it ignores ``bearing`` (drop and gate counters stay 0), reports IDLE
+                    without ``truth`` and never DONE, and q/q_dot are the true bearing and its rate.
 
 Output: ``saa_core.supervisor.Command``, every field present, with
     - ``pitch_rate_rad_s`` and ``yaw_rate_rad_s`` finite always, within ``params.pitch_rate_limit_rad_s`` and
@@ -56,6 +61,7 @@ import numpy as np
 
 from saa_core.baselines import ConstantBearingRule, FixedTurnRule
 from saa_core.camera import PinholeCamera
+from saa_core.oracle import OracleTurnRule
 from saa_core.params import SAAParams
 from saa_core.readings import EnvelopeReading
 from saa_core.supervisor import Command, Mode, validate_step_inputs
@@ -91,6 +97,8 @@ _REGISTRY = {
     "constant_bearing": ConstantBearingRule,
     # Variants that attack the measured failure causes (saa_core.variants, docs/method-variants.md).
     **{name: variant_factory(name) for name in VARIANTS},
+    # The ceiling: the intruder's true state (``truth``), not a vision logic (saa_core.oracle).
+    "oracle_turn": OracleTurnRule,
 }
 LOGIC_NAMES: tuple[str, ...] = tuple(_REGISTRY)
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
-from typing import Any, TypeVar
+from typing import Any, NamedTuple, TypeVar
 
 import numpy as np
 
@@ -71,3 +71,12 @@ class OwnState:
     pitch_rad: float
     yaw_rad: float
     body_rates_rad_s: np.ndarray  # (3,) p, q, r
+
+
+class TrueTraffic(NamedTuple):
+    """The intruder's true state relative to the host (intruder minus host, NED, inertial): what cooperative
+    surveillance (ADS-B-like) would tell the host exactly. Handed only to a logic that declares ``needs_truth``
+    (``saa_core.oracle``); a vision-only logic never sees it."""
+
+    relative_position_ned_m: tuple[float, float, float]
+    relative_velocity_ned_m_s: tuple[float, float, float]

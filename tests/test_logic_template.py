@@ -13,9 +13,10 @@ from saa_core.baselines import ConstantBearingRule, FixedTurnRule, envelope_trig
 from saa_core.camera import PinholeCamera
 from saa_core.conventions import bearing_from_body, rotation_body_from_ned
 from saa_core.logic import LOGIC_NAMES, AvoidanceLogic, make_logic
+from saa_core.oracle import OracleTurnRule
 from saa_core.params import SAAParams
 from saa_core.supervisor import Command, Mode, Supervisor
-from saa_core.types import Bearing, OwnState
+from saa_core.types import Bearing, OwnState, TrueTraffic
 from tests.conftest import own_state
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples" / "saa-example-logic"))
@@ -23,6 +24,11 @@ from saa_example_logic import TurnAwayLogic  # noqa: E402  (the example is not i
 
 # The shipped logics by name, and the example plug-in by its class (make_logic takes either).
 ALL_LOGICS = pytest.mark.parametrize("name", [*LOGIC_NAMES, TurnAwayLogic], ids=[*LOGIC_NAMES, "plugin:TurnAwayLogic"])
+# The rules that keep a camera track (all but the oracle ceiling, which is handed the truth and never loses it).
+CAMERA_NAMES = [n for n in LOGIC_NAMES if not getattr(make_logic(n, SAAParams(), PinholeCamera()), "needs_truth", 0)]
+CAMERA_LOGICS = pytest.mark.parametrize(
+    "name", [*CAMERA_NAMES, TurnAwayLogic], ids=[*CAMERA_NAMES, "plugin:TurnAwayLogic"]
+)
 
 P = SAAParams()
 CAMERA = PinholeCamera()
@@ -35,13 +41,23 @@ def own(t: float, yaw_rate: float = 0.0, yaw: float = 0.0, pitch: float = 0.0) -
     return own_state(t, (V * t, 0.0, -100.0), (V, 0.0, 0.0), 0.0, pitch, yaw, (0.0, 0.0, yaw_rate))
 
 
+# A logic that needs truth (the oracle) is told of an intruder: clear of the well-clear, or head-on 50 m off.
+CLEAR = TrueTraffic((2000.0, 1500.0, 0.0), (-40.0, 0.0, 0.0))  # CPA in 50 s, beyond the 40-s horizon
+HEAD_ON = TrueTraffic((800.0, 50.0, 0.0), (-40.0, 0.0, 0.0))  # CPA in 20 s, 50 m to the right
+
+
+def truth_for(logic, threat: bool) -> dict:
+    """The ``truth`` keyword for a logic that declares it needs it; nothing for every other logic."""
+    return {"truth": HEAD_ON if threat else CLEAR} if getattr(logic, "needs_truth", False) else {}
+
+
 def fly_track(logic, azimuths, elevation=0.0, yaw_rate=0.0):
     """Feed one bearing per frame (None entries = no detection); returns the commands."""
     out = []
     for k, az in enumerate(azimuths):
         t = k * DT
         b = None if az is None else Bearing(t, float(az), elevation)
-        out.append(logic.step(t, b, own(t, yaw_rate), WAYPOINT))
+        out.append(logic.step(t, b, own(t, yaw_rate), WAYPOINT, **truth_for(logic, True)))
     return out
 
 
@@ -70,6 +86,7 @@ def assert_meets_template(cmd: Command, t: float) -> None:
 def test_registry_names_and_types():
     assert LOGIC_NAMES[:3] == ("envelope", "fixed_turn", "constant_bearing")
     assert set(LOGIC_NAMES[3:]) == {
+        "oracle_turn",
         "envelope_memory",
         "envelope_wait",
         "envelope_hysteresis",
@@ -80,6 +97,7 @@ def test_registry_names_and_types():
     assert isinstance(make_logic("envelope", P, CAMERA), Supervisor)
     assert isinstance(make_logic("fixed_turn", P, CAMERA), FixedTurnRule)
     assert isinstance(make_logic("constant_bearing", P, CAMERA), ConstantBearingRule)
+    assert isinstance(make_logic("oracle_turn", P, CAMERA), OracleTurnRule)
     with pytest.raises(ValueError, match="known: envelope, fixed_turn, constant_bearing, envelope_memory"):
         make_logic("potential_field", P, CAMERA)
 
@@ -111,14 +129,15 @@ def test_every_logic_meets_the_template_on_hostile_inputs(name, seed):
             b = Bearing(t, az + rng.normal(0.0, P.bearing_sigma_rad), 0.02 + rng.normal(0.0, P.bearing_sigma_rad))
         # Random gyro rates (inconsistent with the bearings) only in the second half: the first half must trigger.
         host = own(t, yaw_rate=rng.uniform(-0.3, 0.3) if k >= 200 else 0.0, yaw=0.1 * k * DT, pitch=0.05)
-        cmd = logic.step(t, b, host, WAYPOINT)
+        cmd = logic.step(t, b, host, WAYPOINT, **truth_for(logic, k >= 100))
         assert_meets_template(cmd, t)
         modes.add(cmd.mode)
-    assert cmd.n_dropped >= n_nan  # NaN detections were counted, not propagated
+    if not getattr(logic, "needs_truth", False):  # the oracle ignores the camera: it drops nothing
+        assert cmd.n_dropped >= n_nan  # NaN detections were counted, not propagated
     assert Mode.AVOID in modes and Mode.MONITOR in modes  # the test exercised the active path
 
 
-@ALL_LOGICS
+@CAMERA_LOGICS
 def test_nan_during_avoidance_is_never_a_nan_command(name):
     logic = make_logic(name, P, CAMERA)
     cmds = fly_track(logic, [0.0] * 30)
@@ -139,10 +158,11 @@ def test_every_logic_rejects_a_bad_range_and_bad_time(name, bad):
         logic.step(math.nan, None, own(0.0), WAYPOINT)
     with pytest.raises(ValueError, match="waypoint_ned_m"):
         logic.step(0.0, None, own(0.0), [0.0, math.nan, 0.0])
-    assert logic.step(0.0, Bearing(0.0, 0.0, 0.0), own(0.0), WAYPOINT, range_m=500.0).mode is Mode.MONITOR
+    cmd = logic.step(0.0, Bearing(0.0, 0.0, 0.0), own(0.0), WAYPOINT, range_m=500.0, **truth_for(logic, False))
+    assert cmd.mode is Mode.MONITOR
 
 
-@ALL_LOGICS
+@CAMERA_LOGICS
 def test_every_logic_ends_in_done_when_the_intruder_is_lost_then_idles(name):
     logic = make_logic(name, P, CAMERA)
     # A rule with threat memory (saa_core.variants) keeps a track longer; it says how long.

@@ -11,7 +11,8 @@ an intruder behaviour (``study.encounter.intruder``: its rate commands are sent 
 aircraft
 start with their airspeed and heading and drift with the air mass; the planned path, the intruder's line and the
 return waypoint move with it, so the calm-air CPA geometry is kept), turbulence (JSBSim's, seeded from the run
-seed), the avoidance logic (``saa_core.logic``), roll de-rotation of the SAA's inputs and a true-range oracle.
+seed), the avoidance logic (``saa_core.logic``), roll de-rotation of the SAA's inputs, a true-range oracle and (to the
+oracle ceiling alone, ``saa_core.oracle``) the intruder's true relative state.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from saa_core.camera import PinholeCamera
 from saa_core.conventions import bearing_from_body_xyz, body_xyz
 from saa_core.derotation import LevelFrameView, derotate_roll
 from saa_core.logic import make_logic as make_saa_logic
+from saa_core.types import TrueTraffic
 from study.encounter.intruder import Behaviour, IntruderGuidance, air_mass_state
 from study.encounter.log import EncounterLog, signals
 from study.encounter.logics import LogicFailed, PluginLogic, guarded, logic_class
@@ -206,6 +208,9 @@ class _Onboard:
             self.view = LevelFrameView(camera)  # the body camera's view, asked with level-frame bearings
         self.logic = make_logic(scenario, self.view if self.view is not None else camera, logic_options)
         self.range_oracle = scenario.range_oracle
+        # The intruder's true state goes only to a logic that declares it needs it (the oracle ceiling); every
+        # other logic's call is the one it always was.
+        self.needs_truth = getattr(self.logic, "needs_truth", False) is True
         self.dt_s = dt_s
         self.rolls: list[float] = []  # de-rotation: the host roll per frame, a late detection takes its capture roll
 
@@ -221,6 +226,12 @@ class _Onboard:
                 bearing = self.derotate(bearing, at_capture)[0]
             own = self.derotate(None, own)[1]
         range_m = float(np.linalg.norm(ist.position_ned_m - hs.position_ned_m)) if self.range_oracle else None
+        if self.needs_truth:
+            truth = TrueTraffic(
+                tuple((ist.position_ned_m - hs.position_ned_m).tolist()),
+                tuple((ist.velocity_ned_m_s - hs.velocity_ned_m_s).tolist()),
+            )
+            return self.logic.step(t, bearing, own, waypoint, range_m, truth=truth), bearing, range_m
         return self.logic.step(t, bearing, own, waypoint, range_m), bearing, range_m
 
 

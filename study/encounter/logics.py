@@ -109,10 +109,11 @@ class GuardedLogic:
 
     def __init__(self, name: str, logic) -> None:
         self.name, self.logic = name, logic
+        self.needs_truth = getattr(logic, "needs_truth", False) is True  # a plug-in may ask for truth, too
 
-    def step(self, t_s, bearing, own, waypoint_ned_m, range_m=None):
+    def step(self, t_s, bearing, own, waypoint_ned_m, range_m=None, **truth):
         try:
-            return self.logic.step(t_s, bearing, own, waypoint_ned_m, range_m)
+            return self.logic.step(t_s, bearing, own, waypoint_ned_m, range_m, **truth)
         except Exception as exc:
             raise LogicFailed(f"logic {self.name!r} failed at t = {t_s:.2f} s: {type(exc).__name__}: {exc}") from exc
 

@@ -48,6 +48,8 @@ class Logic(enum.StrEnum):
     ENVELOPE_HORIZONTAL = "envelope_horizontal"
     ENVELOPE_COMBINED = "envelope_combined"
     ENVELOPE_LOOMING = "envelope_looming"
+    # The ceiling: knows the intruder's true position and velocity (saa_core.oracle), not a vision logic.
+    ORACLE_TURN = "oracle_turn"
 
 
 class Turbulence(enum.StrEnum):
