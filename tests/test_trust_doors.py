@@ -204,6 +204,7 @@ def test_ctrl_c_at_any_moment_of_start_up_exits_130_without_a_traceback(tmp_path
 
 def test_local_workers_are_capped_at_the_cores_unless_a_scheduler_is_given(tmp_path, capsys):
     # private: the flag check alone, because a scheduler address accepted by main() would start a cluster
+    from study.cli import build_parser
     from study.cli.mc import _check_numbers
 
     study = STUDIES / "example.toml"
@@ -215,10 +216,8 @@ def test_local_workers_are_capped_at_the_cores_unless_a_scheduler_is_given(tmp_p
     capsys.readouterr()
     assert not (tmp_path / "r.sqlite").exists()
 
-    class Args:
-        workers, encounters, retries, retry_failed, resume, scheduler = 1000, None, 2, False, False, "tcp://x:1"
-
-    assert _check_numbers(Args) is None  # a cluster's workers are the scheduler's to count
+    argv = ["mc", str(study), "--out", str(tmp_path / "r.sqlite"), "--workers", "1000", "--scheduler", "tcp://x:1"]
+    assert _check_numbers(build_parser().parse_args(argv)) is None  # a cluster's workers are the scheduler's to count
     assert main(["sensor", "calibrate", "--name", "x", "--workers", "3", "--out", str(tmp_path / "x.toml")]) == 2
     one_line_error(capsys, "--workers = 3")
 
