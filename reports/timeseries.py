@@ -65,20 +65,8 @@ def draw_separation(top, result_on, result_off=None, legend_size=None) -> None:
         gid="separation_on",
     )
     top.plot(log.t_s, horiz, ":", color=style.HOST_ON, lw=1.0, label=f"horizontal separation, {_on_off(result_on)}")
-    top.axhline(
-        m.NMAC_HORIZONTAL_M,
-        color=style.NMAC_COLOUR,
-        lw=1.0,
-        ls="-.",
-        label=f"NMAC horizontal limit ({m.NMAC_HORIZONTAL_M:.0f} m = 500 ft)",
-    )
-    top.axhline(
-        m.WELL_CLEAR_HORIZONTAL_M,
-        color=style.WELL_CLEAR_COLOUR,
-        lw=1.0,
-        ls="-.",
-        label=f"well-clear horizontal limit ({m.WELL_CLEAR_HORIZONTAL_M:.0f} m = 2000 ft)",
-    )
+    _limit(top, m.NMAC_HORIZONTAL_M, style.NMAC_COLOUR, "NMAC horizontal", "500 ft", 0)
+    _limit(top, m.WELL_CLEAR_HORIZONTAL_M, style.WELL_CLEAR_COLOUR, "well-clear horizontal", "2000 ft", 0)
     d_min, t_min = result_on.metrics.get("min_separation_m"), result_on.metrics.get("t_min_s")
     if _finite(d_min) and _finite(t_min):
         top.plot(
@@ -104,6 +92,11 @@ def draw_separation(top, result_on, result_off=None, legend_size=None) -> None:
     top.legend(loc="upper right", fontsize=legend_size)
 
 
+def _limit(ax, value_m: float, colour, what: str, feet: str, digits: int) -> None:
+    """A separation limit (NMAC, well clear) as a dash-dot line across the axes, labelled in m and ft."""
+    ax.axhline(value_m, color=colour, lw=1.0, ls="-.", label=f"{what} limit ({value_m:.{digits}f} m = {feet})")
+
+
 def draw_vertical_separation(ax, result_on, result_off=None) -> None:
     log = result_on.log
     shade_avoidance(ax, log, label=False)
@@ -112,20 +105,8 @@ def draw_vertical_separation(ax, result_on, result_off=None) -> None:
         _, vert_off = horizontal_vertical_separation_m(result_off.log)
         ax.plot(result_off.log.t_s, vert_off, "--", color=style.HOST_OFF, label=_on_off(result_off))
     ax.plot(log.t_s, vert, color=style.HOST_ON, lw=1.6, label=_on_off(result_on))
-    ax.axhline(
-        m.NMAC_VERTICAL_M,
-        color=style.NMAC_COLOUR,
-        lw=1.0,
-        ls="-.",
-        label=f"NMAC vertical limit ({m.NMAC_VERTICAL_M:.1f} m = 100 ft)",
-    )
-    ax.axhline(
-        m.WELL_CLEAR_VERTICAL_M,
-        color=style.WELL_CLEAR_COLOUR,
-        lw=1.0,
-        ls="-.",
-        label=f"well-clear vertical limit ({m.WELL_CLEAR_VERTICAL_M:.1f} m = 250 ft)",
-    )
+    _limit(ax, m.NMAC_VERTICAL_M, style.NMAC_COLOUR, "NMAC vertical", "100 ft", 1)
+    _limit(ax, m.WELL_CLEAR_VERTICAL_M, style.WELL_CLEAR_COLOUR, "well-clear vertical", "250 ft", 1)
     ax.set_ylim(-2.0, max(1.3 * m.WELL_CLEAR_VERTICAL_M, 1.1 * float(np.nanmax(vert, initial=0.0))))
     ax.set_ylabel("vertical separation (m)")
     ax.set_xlabel("time (s)")
